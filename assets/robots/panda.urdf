@@ -1,0 +1,265 @@
+<?xml version="1.0"?>
+<!-- Franka Emika Panda (FER) arm + hand, written for physv2a from the manufacturer's published numbers
+     (franka_description kinematics, FCI joint limits and velocities, inertials: KINEMATICS.md 2.2-2.6).
+     Primitive geometry only. Default tip: panda_hand_tcp. -->
+<robot name="panda">
+  <material name="panda_white"><color rgba="0.95 0.95 0.95 1"/></material>
+  <material name="panda_dark"><color rgba="0.2 0.2 0.22 1"/></material>
+  <link name="panda_link0">
+    <inertial>
+      <origin xyz="-0.0172 0.0004 0.0745" rpy="0 0 0"/>
+      <mass value="2.3966"/>
+      <inertia ixx="0.009" ixy="0" ixz="0.002" iyy="0.0115" iyz="0" izz="0.0085"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.07" length="0.2"/></geometry>
+      <material name="panda_white"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.07" length="0.2"/></geometry>
+    </collision>
+  </link>
+  <link name="panda_link1">
+    <inertial>
+      <origin xyz="0.00033 -0.02204 -0.04762" rpy="0 0 0"/>
+      <mass value="2.7907"/>
+      <inertia ixx="0.01564782655" ixy="5.31236e-06" ixz="-3.676721e-05" iyy="0.01439883526" iyz="-0.00248480843" izz="0.00500443991"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 -0.08" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.2"/></geometry>
+      <material name="panda_white"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.08" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.2"/></geometry>
+    </collision>
+  </link>
+  <link name="panda_link2">
+    <inertial>
+      <origin xyz="0.00038 -0.09211 0.01908" rpy="0 0 0"/>
+      <mass value="2.542"/>
+      <inertia ixx="0.01662427728" ixy="3.086077e-05" ixz="8.3594e-06" iyy="0.00462501261" iyz="0.0035589983" izz="0.01545124526"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 -0.1 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.2"/></geometry>
+      <material name="panda_white"/>
+    </visual>
+    <collision>
+      <origin xyz="0 -0.1 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.2"/></geometry>
+    </collision>
+  </link>
+  <link name="panda_link3">
+    <inertial>
+      <origin xyz="0.05152 0.01696 -0.02971" rpy="0 0 0"/>
+      <mass value="2.2513"/>
+      <inertia ixx="0.00631741992" ixy="0.00097309955" ixz="0.00292525834" iyy="0.00866285493" iyz="0.00093469224" izz="0.00657804051"/>
+    </inertial>
+    <visual>
+      <origin xyz="0.04 0 -0.06" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.055" length="0.15"/></geometry>
+      <material name="panda_white"/>
+    </visual>
+    <collision>
+      <origin xyz="0.04 0 -0.06" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.055" length="0.15"/></geometry>
+    </collision>
+  </link>
+  <link name="panda_link4">
+    <inertial>
+      <origin xyz="-0.05113 0.05825 0.01698" rpy="0 0 0"/>
+      <mass value="2.2037"/>
+      <inertia ixx="0.00784585566" ixy="-0.00339591957" ixz="0.00158704074" iyy="0.00649543136" iyz="-0.00181477884" izz="0.01003079917"/>
+    </inertial>
+    <visual>
+      <origin xyz="-0.04 0.08 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.055" length="0.2"/></geometry>
+      <material name="panda_white"/>
+    </visual>
+    <collision>
+      <origin xyz="-0.04 0.08 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.055" length="0.2"/></geometry>
+    </collision>
+  </link>
+  <link name="panda_link5">
+    <inertial>
+      <origin xyz="-0.00005 0.03730 -0.09280" rpy="0 0 0"/>
+      <mass value="2.2855"/>
+      <inertia ixx="0.02297014781" ixy="-9.49345e-06" ixz="-2.063156e-05" iyy="0.02095060919" iyz="0.00382345782" izz="0.00430606551"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0.04 -0.12" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.26"/></geometry>
+      <material name="panda_white"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0.04 -0.12" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.26"/></geometry>
+    </collision>
+  </link>
+  <link name="panda_link6">
+    <inertial>
+      <origin xyz="0.06572 -0.00371 0.00153" rpy="0 0 0"/>
+      <mass value="1.353"/>
+      <inertia ixx="0.00087964522" ixy="-0.00021487814" ixz="-0.00011911662" iyy="0.00277796968" iyz="1.274322e-05" izz="0.00286701969"/>
+    </inertial>
+    <visual>
+      <origin xyz="0.04 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.1"/></geometry>
+      <material name="panda_dark"/>
+    </visual>
+    <collision>
+      <origin xyz="0.04 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.1"/></geometry>
+    </collision>
+  </link>
+  <link name="panda_link7">
+    <inertial>
+      <origin xyz="0.00089 -0.00044 0.05491" rpy="0 0 0"/>
+      <mass value="0.35973"/>
+      <inertia ixx="0.00019541063" ixy="1.65231e-06" ixz="1.48826e-06" iyy="0.00019210361" iyz="-1.31132e-06" izz="0.00017936256"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0.06" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.1"/></geometry>
+      <material name="panda_white"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.06" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.1"/></geometry>
+    </collision>
+  </link>
+  <joint name="panda_joint1" type="revolute">
+    <origin xyz="0 0 0.333" rpy="0 0 0"/>
+    <parent link="panda_link0"/>
+    <child link="panda_link1"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.8973" upper="2.8973" effort="87" velocity="2.175"/>
+  </joint>
+  <joint name="panda_joint2" type="revolute">
+    <origin xyz="0 0 0" rpy="-1.5707963267948966 0 0"/>
+    <parent link="panda_link1"/>
+    <child link="panda_link2"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-1.7628" upper="1.7628" effort="87" velocity="2.175"/>
+  </joint>
+  <joint name="panda_joint3" type="revolute">
+    <origin xyz="0 -0.316 0" rpy="1.5707963267948966 0 0"/>
+    <parent link="panda_link2"/>
+    <child link="panda_link3"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.8973" upper="2.8973" effort="87" velocity="2.175"/>
+  </joint>
+  <joint name="panda_joint4" type="revolute">
+    <origin xyz="0.0825 0 0" rpy="1.5707963267948966 0 0"/>
+    <parent link="panda_link3"/>
+    <child link="panda_link4"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-3.0718" upper="-0.0698" effort="87" velocity="2.175"/>
+  </joint>
+  <joint name="panda_joint5" type="revolute">
+    <origin xyz="-0.0825 0.384 0" rpy="-1.5707963267948966 0 0"/>
+    <parent link="panda_link4"/>
+    <child link="panda_link5"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.8973" upper="2.8973" effort="12" velocity="2.61"/>
+  </joint>
+  <joint name="panda_joint6" type="revolute">
+    <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+    <parent link="panda_link5"/>
+    <child link="panda_link6"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.0175" upper="3.7525" effort="12" velocity="2.61"/>
+  </joint>
+  <joint name="panda_joint7" type="revolute">
+    <origin xyz="0.088 0 0" rpy="1.5707963267948966 0 0"/>
+    <parent link="panda_link6"/>
+    <child link="panda_link7"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.8973" upper="2.8973" effort="12" velocity="2.61"/>
+  </joint>
+  <link name="panda_link8"/>
+  <joint name="panda_joint8" type="fixed">
+    <origin xyz="0 0 0.107" rpy="0 0 0"/>
+    <parent link="panda_link7"/>
+    <child link="panda_link8"/>
+  </joint>
+  <link name="panda_hand">
+    <inertial>
+      <origin xyz="-0.0000376 0.0119128 0.0207260" rpy="0 0 0"/>
+      <mass value="0.6544"/>
+      <inertia ixx="0.00186" ixy="0" ixz="0" iyy="0.0003" iyz="-2e-05" izz="0.00174"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0.03" rpy="0 0 0"/>
+      <geometry><box size="0.06 0.2 0.06"/></geometry>
+      <material name="panda_white"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.03" rpy="0 0 0"/>
+      <geometry><box size="0.06 0.2 0.06"/></geometry>
+    </collision>
+  </link>
+  <joint name="panda_hand_joint" type="fixed">
+    <origin xyz="0 0 0" rpy="0 0 -0.7853981633974483"/>
+    <parent link="panda_link8"/>
+    <child link="panda_hand"/>
+  </joint>
+  <link name="panda_hand_tcp"/>
+  <joint name="panda_hand_tcp_joint" type="fixed">
+    <origin xyz="0 0 0.1034" rpy="0 0 0"/>
+    <parent link="panda_hand"/>
+    <child link="panda_hand_tcp"/>
+  </joint>
+  <link name="panda_leftfinger">
+    <inertial>
+      <origin xyz="0 0.015285 0.0219675" rpy="0 0 0"/>
+      <mass value="0.0291"/>
+      <inertia ixx="8.49e-06" ixy="0" ixz="0" iyy="8.53e-06" iyz="-1.06e-06" izz="1.77e-06"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0.008 0.027" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.016 0.054"/></geometry>
+      <material name="panda_dark"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0.008 0.027" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.016 0.054"/></geometry>
+    </collision>
+  </link>
+  <link name="panda_rightfinger">
+    <inertial>
+      <origin xyz="0 -0.015285 0.0219675" rpy="0 0 0"/>
+      <mass value="0.0291"/>
+      <inertia ixx="8.49e-06" ixy="0" ixz="0" iyy="8.53e-06" iyz="-1.06e-06" izz="1.77e-06"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 -0.008 0.027" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.016 0.054"/></geometry>
+      <material name="panda_dark"/>
+    </visual>
+    <collision>
+      <origin xyz="0 -0.008 0.027" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.016 0.054"/></geometry>
+    </collision>
+  </link>
+  <joint name="panda_finger_joint1" type="prismatic">
+    <origin xyz="0 0 0.0584" rpy="0 0 0"/>
+    <parent link="panda_hand"/>
+    <child link="panda_leftfinger"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="0.0" upper="0.04" effort="100" velocity="0.2"/>
+  </joint>
+  <joint name="panda_finger_joint2" type="prismatic">
+    <origin xyz="0 0 0.0584" rpy="0 0 0"/>
+    <parent link="panda_hand"/>
+    <child link="panda_rightfinger"/>
+    <axis xyz="0 -1 0"/>
+    <limit lower="0.0" upper="0.04" effort="100" velocity="0.2"/>
+    <mimic joint="panda_finger_joint1"/>
+  </joint>
+</robot>

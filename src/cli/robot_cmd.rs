@@ -1,0 +1,303 @@
+//! `physv2a robot info|fk|jacobian|ik`.
+
+use anyhow::Result;
+use clap::{Args, Subcommand};
+use serde_json::json;
+
+use super::args::{parse_n, parse_pose};
+use physv2a::robot::{self, Data, IkOptions, Model, Robot, TipChoice};
+
+#[derive(Subcommand, Debug)]
+pub(crate) enum RobotCmd {
+    /// Joint names, types, limits, velocities, tip link, TCP offset, FK at zero.
+    Info {
+        #[command(flatten)]
+        robot: RobotArg,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Forward kinematics of the TCP (or `--tip LINK`).
+    Fk {
+        #[command(flatten)]
+        robot: RobotArg,
+        /// Joint values q1,..,qn (rad / m), one per chain joint.
+        #[arg(long, allow_hyphen_values = true)]
+        q: String,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Geometric Jacobian (6 × n, base axes, translational rows first).
+    Jacobian {
+        #[command(flatten)]
+        robot: RobotArg,
+        /// Joint values q1,..,qn.
+        #[arg(long, allow_hyphen_values = true)]
+        q: String,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Inverse kinematics for one pose (tight tolerance 1e-5 m / 1e-4 rad).
+    Ik {
+        #[command(flatten)]
+        robot: RobotArg,
+        /// Target pose x,y,z,qx,qy,qz,qw in the base frame.
+        #[arg(long, allow_hyphen_values = true)]
+        pose: String,
+        /// Seed configuration (default: the middle of the joint limits).
+        #[arg(long, allow_hyphen_values = true)]
+        seed_q: Option<String>,
+        /// Random restarts after the seeded attempt.
+        #[arg(long, default_value_t = IkOptions::default().restarts)]
+        restarts: usize,
+        /// Seed of the restart generator.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Iteration cap per attempt.
+        #[arg(long, default_value_t = IkOptions::default().max_iters)]
+        max_iters: usize,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct RobotArg {
+    /// Shipped robot name (rm75, panda) or URDF path.
+    robot: String,
+    /// Use this link's own frame as the tip (no TCP offset).
+    #[arg(long)]
+    tip: Option<String>,
+    /// Drop the TCP offset of the default tip.
+    #[arg(long)]
+    no_tcp: bool,
+}
+
+impl RobotArg {
+    fn model(&self) -> Result<Model> {
+        let tip = match (&self.tip, self.no_tcp) {
+            (Some(l), _) => TipChoice::Link(l.clone()),
+            (None, true) => TipChoice::DefaultNoTcp,
+            (None, false) => TipChoice::Default,
+        };
+        Ok(Robot::load(&self.robot, &tip)?)
+    }
+}
+
+fn q_arg(model: &Model, s: &str) -> Result<Vec<f64>> {
+    parse_n(
+        "--q",
+        s,
+        model.dof(),
+        &format!("one per joint: {}", model.joint_names().join(", ")),
+    )
+}
+
+fn print_json(v: &serde_json::Value) -> Result<()> {
+    println!("{}", serde_json::to_string(v)?);
+    Ok(())
+}
+
+fn fmt_vec(v: &[f64]) -> String {
+    let parts: Vec<String> = v.iter().map(|x| format!("{x:.6}")).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+pub(crate) fn run(cmd: RobotCmd) -> Result<()> {
+    match cmd {
+        RobotCmd::Info { robot: r, json } => info(&r.model()?, json),
+        RobotCmd::Fk { robot: r, q, json } => {
+            let model = r.model()?;
+            let q = q_arg(&model, &q)?;
+            let mut data = Data::new(&model);
+            let t = *robot::fk(&model, &mut data, &q);
+            let v = json!({
+                "tip": model.tip_link,
+                "tcp_offset_applied": model.has_tcp,
+                "joint_names": model.joint_names(),
+                "q": q,
+                "position": [t.pos.x, t.pos.y, t.pos.z],
+                "quaternion_xyzw": t.quaternion_xyzw(),
+                "matrix": t.to_rows(),
+            });
+            if json {
+                print_json(&v)
+            } else {
+                println!(
+                    "tip {} (TCP offset {})",
+                    model.tip_link,
+                    if model.has_tcp {
+                        "applied"
+                    } else {
+                        "not applied"
+                    }
+                );
+                println!("position        {}", fmt_vec(t.pos.as_slice()));
+                println!("quaternion xyzw {}", fmt_vec(&t.quaternion_xyzw()));
+                Ok(())
+            }
+        }
+        RobotCmd::Jacobian { robot: r, q, json } => {
+            let model = r.model()?;
+            let q = q_arg(&model, &q)?;
+            let mut data = Data::new(&model);
+            robot::jacobian(&model, &mut data, &q);
+            let rows = data.jacobian_rows();
+            let c = robot::conditioning(&data, robot::L0_DEFAULT);
+            if json {
+                print_json(&json!({
+                    "tip": model.tip_link,
+                    "joint_names": model.joint_names(),
+                    "jacobian": rows,
+                    "sigma_min_scaled": c.sigma_min,
+                    "kappa_scaled": if c.kappa.is_finite() { json!(c.kappa) } else { json!(null) },
+                }))
+            } else {
+                println!(
+                    "Jacobian at {} (base axes; rows vx vy vz wx wy wz):",
+                    model.tip_link
+                );
+                for (name, row) in ["vx", "vy", "vz", "wx", "wy", "wz"].iter().zip(&rows) {
+                    println!("  {name} {}", fmt_vec(row));
+                }
+                println!(
+                    "scaled (l0 = {} m): sigma_min {:.6}, kappa {:.3}",
+                    robot::L0_DEFAULT,
+                    c.sigma_min,
+                    c.kappa
+                );
+                Ok(())
+            }
+        }
+        RobotCmd::Ik {
+            robot: r,
+            pose,
+            seed_q,
+            restarts,
+            seed,
+            max_iters,
+            json,
+        } => {
+            let model = r.model()?;
+            let target = parse_pose("--pose", &pose)?;
+            let seed_q = match seed_q {
+                Some(s) => parse_n("--seed-q", &s, model.dof(), "one per joint")?,
+                None => model.mid_configuration(),
+            };
+            let opts = IkOptions {
+                restarts,
+                seed,
+                max_iters,
+                ..IkOptions::default()
+            };
+            let mut data = Data::new(&model);
+            let sol = robot::solve(&model, &mut data, &target, &seed_q, &opts);
+            if json {
+                print_json(&json!({
+                    "tip": model.tip_link,
+                    "joint_names": model.joint_names(),
+                    "q": sol.q,
+                    "converged": sol.report.converged,
+                    "pos_err": sol.report.pos_err,
+                    "rot_err": sol.report.rot_err,
+                    "iterations": sol.report.iterations,
+                    "attempts": sol.report.attempts,
+                }))
+            } else {
+                println!(
+                    "{} after {} iterations ({} attempts): pos_err {:.3e} m, rot_err {:.3e} rad",
+                    if sol.report.converged {
+                        "converged"
+                    } else {
+                        "NOT converged"
+                    },
+                    sol.report.iterations,
+                    sol.report.attempts,
+                    sol.report.pos_err,
+                    sol.report.rot_err
+                );
+                println!("q {}", fmt_vec(&sol.q));
+                Ok(())
+            }
+        }
+    }
+}
+
+fn info(model: &Model, json: bool) -> Result<()> {
+    let mut data = Data::new(model);
+    let zero = vec![0.0; model.dof()];
+    let t = *robot::fk(model, &mut data, &zero);
+    let joints: Vec<_> = model
+        .joints
+        .iter()
+        .map(|j| {
+            json!({
+                "name": j.name,
+                "type": j.kind,
+                "lower": j.lower,
+                "upper": j.upper,
+                "velocity": if j.velocity.is_finite() { json!(j.velocity) } else { json!(null) },
+                "effort": j.effort,
+                "axis": j.axis,
+                "parent_link": j.parent_link,
+                "child_link": j.child_link,
+                "mimic": j.mimic,
+            })
+        })
+        .collect();
+    if json {
+        return print_json(&json!({
+            "name": model.name,
+            "origin": model.origin,
+            "dof": model.dof(),
+            "root_link": model.root_link,
+            "tip": model.tip_link,
+            "tcp_offset_applied": model.has_tcp,
+            "tcp_offset": {
+                "position": [model.tcp_offset.pos.x, model.tcp_offset.pos.y, model.tcp_offset.pos.z],
+                "quaternion_xyzw": model.tcp_offset.quaternion_xyzw(),
+            },
+            "joint_names": model.joint_names(),
+            "joints": joints,
+            "links": model.links.iter().map(|l| &l.name).collect::<Vec<_>>(),
+            "fk_zero": {
+                "position": [t.pos.x, t.pos.y, t.pos.z],
+                "quaternion_xyzw": t.quaternion_xyzw(),
+            },
+        }));
+    }
+    println!(
+        "{} ({}): {} joints, base {}, tip {}",
+        model.name,
+        model.origin,
+        model.dof(),
+        model.root_link,
+        model.tip_link
+    );
+    if model.has_tcp {
+        println!(
+            "TCP offset: position {} quaternion {}",
+            fmt_vec(model.tcp_offset.pos.as_slice()),
+            fmt_vec(&model.tcp_offset.quaternion_xyzw())
+        );
+    }
+    println!(
+        "{:<18} {:<10} {:>9} {:>9} {:>9}",
+        "joint", "type", "lower", "upper", "vel"
+    );
+    for j in &model.joints {
+        println!(
+            "{:<18} {:<10} {:>9.4} {:>9.4} {:>9.3}",
+            j.name,
+            format!("{:?}", j.kind).to_lowercase(),
+            j.lower,
+            j.upper,
+            j.velocity
+        );
+    }
+    println!("FK at q = 0: position {}", fmt_vec(t.pos.as_slice()));
+    Ok(())
+}

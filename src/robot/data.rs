@@ -1,0 +1,49 @@
+//! Per-thread scratch for the kinematics (Pinocchio's `Data`): never shared, allocated once.
+
+use super::model::Model;
+use crate::math::Pose;
+
+/// Scratch buffers written by [`super::fk`], [`super::jacobian`] and the IK solvers.
+#[derive(Clone, Debug)]
+pub struct Data {
+    /// Internal joint frames in the base frame after the last FK (`base_from_joint_i`).
+    pub(crate) frames: Vec<Pose>,
+    /// `base_from_tcp` after the last FK.
+    pub tcp: Pose,
+    /// Geometric Jacobian columns `[v; ω]` (base axes, at the TCP origin) after the last
+    /// [`super::jacobian`] call.
+    pub(crate) jac: Vec<[f64; 6]>,
+    /// IK scratch: current, best and trial configurations.
+    pub(crate) q: Vec<f64>,
+    pub(crate) q_best: Vec<f64>,
+    pub(crate) dq: Vec<f64>,
+}
+
+impl Data {
+    /// Buffers sized for `model`.
+    pub fn new(model: &Model) -> Self {
+        let n = model.dof();
+        Self {
+            frames: vec![Pose::IDENTITY; n],
+            tcp: Pose::IDENTITY,
+            jac: vec![[0.0; 6]; n],
+            q: vec![0.0; n],
+            q_best: vec![0.0; n],
+            dq: vec![0.0; n],
+        }
+    }
+
+    /// The Jacobian of the last [`super::jacobian`] call as a 6 × n row-major array
+    /// (translational rows first).
+    pub fn jacobian_rows(&self) -> Vec<Vec<f64>> {
+        (0..6)
+            .map(|r| self.jac.iter().map(|c| c[r]).collect())
+            .collect()
+    }
+
+    /// The Jacobian column of joint `i` as `[v; ω]`.
+    #[inline]
+    pub fn jacobian_column(&self, i: usize) -> &[f64; 6] {
+        &self.jac[i]
+    }
+}

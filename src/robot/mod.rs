@@ -1,0 +1,27 @@
+//! Robot model and kinematics, Pinocchio-style: an immutable [`Model`] shared across threads
+//! and a per-thread [`Data`] scratch that every algorithm writes into (`fk(&model, &mut data,
+//! q)`), so hot loops never allocate.
+//!
+//! Conventions (ARCHITECTURE.md): the base frame is the URDF root link; the Jacobian is
+//! geometric, 6 × n, at the origin of the tip/TCP frame, expressed in base axes, translational
+//! rows first; FK does not check joint limits.
+
+mod data;
+pub mod ik;
+mod kinematics;
+mod metrics;
+mod model;
+pub mod sequential;
+mod shipped;
+mod urdf;
+
+pub use data::Data;
+pub use ik::{IkOptions, IkReport, IkSolution, solve, solve_into};
+pub use kinematics::{fk, fk_all_links, jacobian};
+pub use metrics::{
+    Conditioning, L0_DEFAULT, conditioning, joint_limit_margin, scaled_jacobian_gram,
+};
+pub use model::{ChainLink, Joint, JointKind, Model};
+pub use sequential::{SeqOptions, SeqResult, WaypointStatus, solve_sequence};
+pub use shipped::{Robot, RobotSpec, SHIPPED_NAMES, TipChoice};
+pub use urdf::{ModelOptions, model_from_urdf, model_from_urdf_str};

@@ -1,0 +1,225 @@
+//! The command-line contract: JSON keys, exit codes, error messages.
+
+use std::process::Command;
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_physv2a"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = run(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+#[test]
+fn fk_json_contract() {
+    let v = json(&["robot", "fk", "rm75", "--q", "0,0,0,0,0,0,0", "--json"]);
+    assert_eq!(v["tip"], "link_7");
+    let p: Vec<f64> = serde_json::from_value(v["position"].clone()).unwrap();
+    assert!((p[2] - 0.9805).abs() < 1e-12);
+    assert_eq!(v["quaternion_xyzw"].as_array().unwrap().len(), 4);
+    assert_eq!(v["matrix"].as_array().unwrap().len(), 4);
+    assert_eq!(v["joint_names"].as_array().unwrap().len(), 7);
+    let v = json(&[
+        "robot",
+        "fk",
+        "rm75",
+        "--q",
+        "0,0,0,0,0,0,0",
+        "--no-tcp",
+        "--json",
+    ]);
+    assert!((v["position"][2].as_f64().unwrap() - 0.8505).abs() < 1e-12);
+    let v = json(&[
+        "robot",
+        "fk",
+        "panda",
+        "--q=0,0,0,0,0,0,0",
+        "--tip",
+        "panda_link8",
+        "--json",
+    ]);
+    assert_eq!(v["tip"], "panda_link8");
+    assert!((v["position"][2].as_f64().unwrap() - 0.926).abs() < 1e-12);
+}
+
+#[test]
+fn negative_values_parse() {
+    let v = json(&[
+        "robot",
+        "fk",
+        "panda",
+        "--q",
+        "-0.1,-0.5,0,-2,0,1.5,0.7",
+        "--json",
+    ]);
+    assert!(v["position"][0].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn jacobian_and_info_contract() {
+    let v = json(&[
+        "robot",
+        "jacobian",
+        "panda",
+        "--q",
+        "0,-0.5,0,-2,0,1.5,0.7",
+        "--json",
+    ]);
+    let j = v["jacobian"].as_array().unwrap();
+    assert_eq!(j.len(), 6);
+    assert!(j.iter().all(|r| r.as_array().unwrap().len() == 7));
+    let v = json(&["robot", "info", "rm75", "--json"]);
+    assert_eq!(v["joint_names"][0], "joint_1");
+    assert_eq!(v["tip"], "link_7");
+    assert!((v["tcp_offset"]["position"][2].as_f64().unwrap() - 0.13).abs() < 1e-15);
+}
+
+#[test]
+fn ik_round_trip_through_the_cli() {
+    let v = json(&[
+        "robot",
+        "fk",
+        "panda",
+        "--q",
+        "0.2,-0.4,0.1,-2.1,0.3,1.7,0.5",
+        "--json",
+    ]);
+    let p: Vec<f64> = serde_json::from_value(v["position"].clone()).unwrap();
+    let q: Vec<f64> = serde_json::from_value(v["quaternion_xyzw"].clone()).unwrap();
+    let pose = p
+        .iter()
+        .chain(&q)
+        .map(|x| format!("{x}"))
+        .collect::<Vec<_>>()
+        .join(",");
+    let v = json(&[
+        "robot", "ik", "panda", "--pose", &pose, "--seed", "3", "--json",
+    ]);
+    assert_eq!(v["converged"], true);
+    assert!(v["pos_err"].as_f64().unwrap() <= 1e-5);
+    assert!(v["rot_err"].as_f64().unwrap() <= 1e-4);
+    assert_eq!(v["q"].as_array().unwrap().len(), 7);
+    assert!(v["iterations"].as_u64().is_some());
+}
+
+#[test]
+fn third_party_urdf_default_tip_and_explicit_tip() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/it/fixtures/ur5.urdf");
+    // ee_link and tool0 are equally deep: the error lists both.
+    let (code, _, err) = run(&["robot", "fk", path, "--q", "0,0,0,0,0,0", "--json"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("ee_link") && err.contains("tool0"), "{err}");
+    let v = json(&[
+        "robot",
+        "fk",
+        path,
+        "--q",
+        "0.1,-0.4,0.3,0.2,-0.5,0.6",
+        "--tip",
+        "tool0",
+        "--json",
+    ]);
+    let names = [
+        "shoulder_pan_joint",
+        "shoulder_lift_joint",
+        "elbow_joint",
+        "wrist_1_joint",
+        "wrist_2_joint",
+        "wrist_3_joint",
+    ];
+    let q = [0.1, -0.4, 0.3, 0.2, -0.5, 0.6];
+    let map = names
+        .iter()
+        .map(|n| (n.to_string(), 0.0))
+        .zip(q)
+        .map(|((n, _), v)| (n, v))
+        .collect();
+    let r = crate::reference::link_pose(&std::fs::read_to_string(path).unwrap(), "tool0", &map);
+    let p: Vec<f64> = serde_json::from_value(v["position"].clone()).unwrap();
+    for i in 0..3 {
+        assert!(
+            (p[i] - r.translation.vector[i]).abs() < 1e-12,
+            "{p:?} vs {}",
+            r.translation.vector
+        );
+    }
+}
+
+#[test]
+fn bad_input_exits_2_with_a_message() {
+    for (args, needle) in [
+        (
+            vec!["robot", "fk", "rm75", "--q", "0,0,0", "--json"],
+            "expected 7 values",
+        ),
+        (
+            vec!["robot", "fk", "rm75", "--q", "0,0,0,0,0,0,nan", "--json"],
+            "not finite",
+        ),
+        (
+            vec!["robot", "fk", "rm75", "--q", "0,0,0,0,0,0,1e999", "--json"],
+            "not finite",
+        ),
+        (
+            vec!["robot", "fk", "rm75", "--q", "0,0,0,0,0,0,abc", "--json"],
+            "not a number",
+        ),
+        (
+            vec!["robot", "fk", "/no/such.urdf", "--q", "0", "--json"],
+            "/no/such.urdf",
+        ),
+        (
+            vec![
+                "robot",
+                "fk",
+                "rm75",
+                "--q",
+                "0,0,0,0,0,0,0",
+                "--tip",
+                "link_9",
+            ],
+            "link_9",
+        ),
+        (
+            vec![
+                "robot",
+                "ik",
+                "rm75",
+                "--pose",
+                "0.3,0,0.5,0,0,0,2",
+                "--json",
+            ],
+            "norm",
+        ),
+        (vec!["robot", "frobnicate"], ""),
+    ] {
+        let (code, _, err) = run(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn urdf_errors_exit_2_naming_the_element() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bad.urdf");
+    std::fs::write(
+        &p,
+        r#"<robot name="r"><link name="a"/><link name="b"/>
+        <joint name="j1" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/></joint></robot>"#,
+    )
+    .unwrap();
+    let (code, _, err) = run(&["robot", "fk", p.to_str().unwrap(), "--q", "0"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("joint \"j1\""), "{err}");
+}
