@@ -16,6 +16,7 @@
 pub mod error;
 pub mod io;
 pub mod math;
+pub mod reach;
 pub mod robot;
 
 pub use error::{Error, Result};

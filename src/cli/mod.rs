@@ -6,6 +6,7 @@
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
 mod args;
+mod qgmm_cmd;
 mod robot_cmd;
 
 use std::process::ExitCode;
@@ -40,6 +41,9 @@ enum Command {
     /// Robot model queries: info, forward kinematics, Jacobian, inverse kinematics.
     #[command(subcommand)]
     Robot(robot_cmd::RobotCmd),
+    /// QGMM reachability prior: train, score.
+    #[command(subcommand)]
+    Qgmm(qgmm_cmd::QgmmCmd),
 }
 
 fn exit_code(err: &anyhow::Error) -> u8 {
@@ -75,6 +79,7 @@ pub(crate) fn main() -> ExitCode {
     }
     let result = match cli.command {
         Command::Robot(cmd) => robot_cmd::run(cmd),
+        Command::Qgmm(cmd) => qgmm_cmd::run(cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -223,3 +223,68 @@ fn urdf_errors_exit_2_naming_the_element() {
     assert_eq!(code, 2);
     assert!(err.contains("joint \"j1\""), "{err}");
 }
+
+#[test]
+fn qgmm_train_and_score_contract() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("m.json");
+    let samples = dir.path().join("s.json");
+    let (code, out, err) = run(&[
+        "qgmm",
+        "train",
+        "--robot",
+        "rm75",
+        "--samples",
+        "4000",
+        "--components",
+        "4",
+        "--seed",
+        "2",
+        "--out",
+        model.to_str().unwrap(),
+        "--save-samples",
+        samples.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("threshold tau"), "{out}");
+    let rows: Vec<Vec<f64>> =
+        serde_json::from_str(&std::fs::read_to_string(&samples).unwrap()).unwrap();
+    assert_eq!(rows.len(), 4000);
+    let poses = dir.path().join("p.json");
+    std::fs::write(&poses, "[[0.3,0.1,0.4,0,1,0,0],[0.3,0.1,0.4,0,-1,0,0]]").unwrap();
+    let v = json(&[
+        "qgmm",
+        "score",
+        "--model",
+        model.to_str().unwrap(),
+        "--poses",
+        poses.to_str().unwrap(),
+        "--json",
+    ]);
+    let ll = v["log_likelihood"].as_array().unwrap();
+    assert_eq!(ll.len(), 2);
+    assert_eq!(ll[0], ll[1]);
+    // Bad poses files exit 2 naming the file and entry.
+    for (text, needle) in [
+        ("[[0.3,0.1,0.4,0,1,0]]", "[0]"),
+        ("[[0.3,0.1,0.4,0,2,0,0]]", "norm"),
+        ("{", "line"),
+        ("[[0.3,0.1,1e999,0,1,0,0]]", "p.json"),
+    ] {
+        std::fs::write(&poses, text).unwrap();
+        let (code, _, err) = run(&[
+            "qgmm",
+            "score",
+            "--model",
+            model.to_str().unwrap(),
+            "--poses",
+            poses.to_str().unwrap(),
+            "--json",
+        ]);
+        assert_eq!(code, 2, "{text}: {err}");
+        assert!(
+            err.contains(needle) && err.contains("p.json"),
+            "{text}: {err}"
+        );
+    }
+}
