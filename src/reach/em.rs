@@ -216,12 +216,12 @@ fn e_step(gmm: &Gmm, data: &[Row]) -> Stats {
         .par_chunks(CHUNK)
         .map(|chunk| {
             let mut st = Stats::new(k);
-            let mut lp = vec![0.0; k];
+            let mut lp = vec![0.0; gmm.padded_components()];
             for x in chunk {
                 gmm.component_log_probs(x, &mut lp);
                 let lse = log_sum_exp(&lp);
                 st.ll += lse;
-                for (c, &l) in lp.iter().enumerate() {
+                for (c, &l) in lp[..k].iter().enumerate() {
                     if l < lse - 28.0 {
                         continue; // responsibility below 1e-12
                     }

@@ -41,17 +41,22 @@ const BLOCK: usize = 4;
 #[derive(Clone, Debug, Default)]
 struct Soa {
     blocks: usize,
+    /// The mixture is the quaternion-mirror pairing of its first half (as the trainer writes
+    /// it): `soa` then holds only the first half and each mirror's Mahalanobis term shares the
+    /// position part of the product with its base.
+    paired: bool,
     mu: Vec<[[f64; BLOCK]; DIM]>,
     m: Vec<[[f64; BLOCK]; TRI]>,
     ln: Vec<[f64; BLOCK]>,
 }
 
 impl Soa {
-    fn new(means: &[Row], inv_chol: &[[f64; TRI]], log_norm: &[f64]) -> Self {
-        let k = means.len();
+    fn new(means: &[Row], inv_chol: &[[f64; TRI]], log_norm: &[f64], paired: bool) -> Self {
+        let k = if paired { means.len() / 2 } else { means.len() };
         let blocks = k.div_ceil(BLOCK);
         let mut s = Self {
             blocks,
+            paired,
             mu: vec![[[0.0; BLOCK]; DIM]; blocks],
             m: vec![[[0.0; BLOCK]; TRI]; blocks],
             ln: vec![[f64::NEG_INFINITY; BLOCK]; blocks],
@@ -131,10 +136,12 @@ impl Gmm {
             inv_chol.push(invert_lower(&l));
             log_norm.push(w.ln() - 0.5 * (DIM as f64 * (2.0 * std::f64::consts::PI).ln() + logdet));
         }
+        let paired = is_mirror_paired(&weights, &means, &covariances);
+        let soa = Soa::new(&means, &inv_chol, &log_norm, paired);
         Ok(Self {
             weights,
             covariances,
-            soa: Soa::new(&means, &inv_chol, &log_norm),
+            soa,
             means,
         })
     }
@@ -144,14 +151,30 @@ impl Gmm {
         self.weights.len()
     }
 
-    /// Weighted component log-densities `log w_k + log N(x; μ_k, Σ_k)` into `out` (length K).
+    /// Length of the buffer [`Self::component_log_probs`] fills: K rounded up to whole blocks
+    /// (padding entries are `−∞`).
+    #[inline]
+    pub(crate) fn padded_components(&self) -> usize {
+        if self.soa.paired {
+            2 * self.soa.blocks * BLOCK
+        } else {
+            self.soa.blocks * BLOCK
+        }
+    }
+
+    /// Weighted component log-densities `log w_k + log N(x; μ_k, Σ_k)` into `out` (length
+    /// [`Self::padded_components`]; entries past K are `−∞`).
     /// Components are evaluated in blocks of [`BLOCK`] from a component-minor copy of the
     /// parameters, so the Mahalanobis products vectorise.
     #[inline]
     pub(crate) fn component_log_probs(&self, x: &Row, out: &mut [f64]) {
         let soa = &self.soa;
-        let k = out.len();
-        for b in 0..soa.blocks {
+        debug_assert_eq!(out.len(), self.padded_components());
+        if soa.paired {
+            self.paired_log_probs(x, out);
+            return;
+        }
+        for (b, out) in out.chunks_exact_mut(BLOCK).enumerate() {
             let mu = &soa.mu[b];
             let m = &soa.m[b];
             let mut d = [[0.0; BLOCK]; DIM];
@@ -177,17 +200,88 @@ impl Gmm {
             }
             let ln = &soa.ln[b];
             for j in 0..BLOCK {
-                let c = b * BLOCK + j;
-                if c < k {
-                    out[c] = ln[j] - 0.5 * maha[j];
+                out[j] = ln[j] - 0.5 * maha[j];
+            }
+        }
+    }
+
+    /// [`Self::component_log_probs`] for a mirror-paired mixture: base `c` and mirror `K/2 + c`
+    /// share `M_p d_p`. Mirror of `(μ, M = L⁻¹)` is `(Dμ, DMD)`, so its term is
+    /// `‖M [x_p − μ_p; −(x_q + μ_q)]‖²`.
+    #[inline]
+    fn paired_log_probs(&self, x: &Row, out: &mut [f64]) {
+        let soa = &self.soa;
+        let half = soa.blocks * BLOCK;
+        let (base_out, mirror_out) = out.split_at_mut(half);
+        for (b, (bo, mo)) in base_out
+            .chunks_exact_mut(BLOCK)
+            .zip(mirror_out.chunks_exact_mut(BLOCK))
+            .enumerate()
+        {
+            let mu = &soa.mu[b];
+            let m = &soa.m[b];
+            let mut dp = [[0.0; BLOCK]; 3];
+            let mut dq = [[0.0; BLOCK]; 4];
+            let mut sq = [[0.0; BLOCK]; 4];
+            for i in 0..3 {
+                for j in 0..BLOCK {
+                    dp[i][j] = x[i] - mu[i][j];
                 }
+            }
+            for i in 0..4 {
+                for j in 0..BLOCK {
+                    dq[i][j] = x[3 + i] - mu[3 + i][j];
+                    sq[i][j] = x[3 + i] + mu[3 + i][j];
+                }
+            }
+            let mut maha = [0.0; BLOCK];
+            let mut maha_m = [0.0; BLOCK];
+            let mut idx = 0;
+            for r in 0..DIM {
+                let mut p = [0.0; BLOCK];
+                for dc in &dp[..r.min(2) + 1] {
+                    let mr = &m[idx];
+                    for j in 0..BLOCK {
+                        p[j] += mr[j] * dc[j];
+                    }
+                    idx += 1;
+                }
+                if r < 3 {
+                    for j in 0..BLOCK {
+                        let pp = p[j] * p[j];
+                        maha[j] += pp;
+                        maha_m[j] += pp;
+                    }
+                    continue;
+                }
+                let mut a = [0.0; BLOCK];
+                let mut bq = [0.0; BLOCK];
+                for i in 0..=(r - 3) {
+                    let mr = &m[idx];
+                    for j in 0..BLOCK {
+                        a[j] += mr[j] * dq[i][j];
+                        bq[j] += mr[j] * sq[i][j];
+                    }
+                    idx += 1;
+                }
+                for j in 0..BLOCK {
+                    let y = p[j] + a[j];
+                    let ym = p[j] - bq[j];
+                    maha[j] += y * y;
+                    maha_m[j] += ym * ym;
+                }
+            }
+            let ln = &soa.ln[b];
+            for j in 0..BLOCK {
+                bo[j] = ln[j] - 0.5 * maha[j];
+                mo[j] = ln[j] - 0.5 * maha_m[j];
             }
         }
     }
 
     /// `log p(x)` of a row as given (no canonicalisation), by log-sum-exp.
     pub fn log_likelihood_row(&self, x: &Row) -> f64 {
-        let k = self.components();
+        let k = self.padded_components();
         let mut buf = [0.0; 256];
         if k <= buf.len() {
             let l = &mut buf[..k];
@@ -209,10 +303,32 @@ impl Gmm {
     /// `log p` of a row `[p, q]` whose quaternion is canonicalised to `w ≥ 0` first (it is
     /// normalised too). Used by `qgmm score`.
     pub fn log_likelihood_canonical(&self, x: &Row) -> f64 {
-        let q = quat::normalize([x[3], x[4], x[5], x[6]]).unwrap_or([0.0, 0.0, 0.0, 1.0]);
+        let q = [x[3], x[4], x[5], x[6]];
+        let n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+        let q = if (n2 - 1.0).abs() <= 4.0 * f64::EPSILON {
+            q
+        } else {
+            quat::normalize(q).unwrap_or([0.0, 0.0, 0.0, 1.0])
+        };
         let q = quat::canonical_w_positive(q);
         self.log_likelihood_row(&[x[0], x[1], x[2], q[0], q[1], q[2], q[3]])
     }
+}
+
+/// True when the second half of the mixture is exactly the quaternion mirror of the first
+/// (`w` equal, `μ' = Dμ`, `Σ' = DΣD`) and the half is a whole number of blocks.
+fn is_mirror_paired(w: &[f64], mu: &[Row], cov: &[[[f64; DIM]; DIM]]) -> bool {
+    const D: [f64; DIM] = [1.0, 1.0, 1.0, -1.0, -1.0, -1.0, -1.0];
+    let k = w.len();
+    if !k.is_multiple_of(2) || !(k / 2).is_multiple_of(BLOCK) {
+        return false;
+    }
+    let h = k / 2;
+    (0..h).all(|c| {
+        w[c] == w[h + c]
+            && (0..DIM).all(|i| mu[h + c][i] == D[i] * mu[c][i])
+            && (0..DIM).all(|i| (0..DIM).all(|j| cov[h + c][i][j] == D[i] * D[j] * cov[c][i][j]))
+    })
 }
 
 /// `log Σ exp(v)`, stable. Terms more than 40 nats below the maximum are skipped: together
