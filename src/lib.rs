@@ -16,8 +16,10 @@
 pub mod error;
 pub mod io;
 pub mod math;
+pub mod plan;
 pub mod reach;
 pub mod robot;
+pub mod scene;
 
 pub use error::{Error, Result};
 /// Re-export of the linear-algebra crate used in every public signature.

@@ -6,6 +6,7 @@
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
 mod args;
+mod plan_cmd;
 mod qgmm_cmd;
 mod robot_cmd;
 
@@ -44,6 +45,15 @@ enum Command {
     /// QGMM reachability prior: train, score.
     #[command(subcommand)]
     Qgmm(qgmm_cmd::QgmmCmd),
+    /// Plan a scene: fusion, reachability gate, score, selection.
+    Run(plan_cmd::RunArgs),
+    /// Run the full pipeline on the shipped demo scene.
+    Demo,
+    /// Print the full default settings (JSON).
+    Settings,
+    /// Scene files: validate, synthesise.
+    #[command(subcommand)]
+    Scene(plan_cmd::SceneCmd),
 }
 
 fn exit_code(err: &anyhow::Error) -> u8 {
@@ -58,7 +68,26 @@ fn exit_code(err: &anyhow::Error) -> u8 {
     1
 }
 
+/// A closed stdout (e.g. `physv2a run … | head`) ends the program quietly instead of panicking.
+fn quiet_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.contains("Broken pipe") {
+            #[allow(clippy::exit)]
+            std::process::exit(0);
+        }
+        default(info);
+    }));
+}
+
 pub(crate) fn main() -> ExitCode {
+    quiet_broken_pipe();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -80,6 +109,10 @@ pub(crate) fn main() -> ExitCode {
     let result = match cli.command {
         Command::Robot(cmd) => robot_cmd::run(cmd),
         Command::Qgmm(cmd) => qgmm_cmd::run(cmd),
+        Command::Run(a) => plan_cmd::run(&a),
+        Command::Demo => plan_cmd::demo(),
+        Command::Settings => plan_cmd::settings_cmd(),
+        Command::Scene(cmd) => plan_cmd::scene(cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

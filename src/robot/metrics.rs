@@ -45,10 +45,10 @@ pub fn scaled_jacobian_gram(data: &Data, l0: f64) -> Mat6 {
 /// Singular values of `J_s` via the eigenvalues of `J_s J_sᵀ` (after [`super::jacobian`]).
 pub fn conditioning(data: &Data, l0: f64) -> Conditioning {
     let g = scaled_jacobian_gram(data, l0);
-    let eig = nalgebra::SymmetricEigen::new(g);
+    let eig = g.symmetric_eigenvalues();
     let mut lmin = f64::INFINITY;
     let mut lmax: f64 = 0.0;
-    for &l in eig.eigenvalues.iter() {
+    for &l in eig.iter() {
         lmin = lmin.min(l);
         lmax = lmax.max(l);
     }

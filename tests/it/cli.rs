@@ -288,3 +288,135 @@ fn qgmm_train_and_score_contract() {
         );
     }
 }
+
+fn asset(p: &str) -> String {
+    format!("{}/assets/{p}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn run_json_contract() {
+    let v = json(&["run", &asset("scenes/tray.json"), "--json"]);
+    assert_eq!(v["method"], "m2");
+    let funnel = v["funnel"].as_array().unwrap();
+    assert_eq!(funnel[0]["stage"], "raw");
+    assert_eq!(funnel[1]["stage"], "workspace");
+    assert_eq!(funnel.last().unwrap()["stage"], "singularity");
+    let cands = v["candidates"].as_array().unwrap();
+    assert_eq!(cands.len(), 50);
+    for c in cands {
+        for k in [
+            "id",
+            "confidence",
+            "verdict",
+            "stage",
+            "value",
+            "threshold",
+            "frame",
+            "score",
+        ] {
+            assert!(c.get(k).is_some(), "missing {k}");
+        }
+        assert!(c["verdict"] == "passed" || c["verdict"] == "rejected");
+    }
+    assert!(v["selected"].is_u64());
+    assert!(v["timings_ms"]["total"].as_f64().unwrap() > 0.0);
+    for m in ["m0", "m1"] {
+        let v = json(&["run", &asset("scenes/tray.json"), "--method", m, "--json"]);
+        assert_eq!(v["method"], m);
+    }
+    let c = json(&[
+        "run",
+        &asset("scenes/tray.json"),
+        "--candidate",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(c["id"], 3);
+    assert!(c["stages"].as_array().unwrap().len() >= 1);
+    assert!(c["tcp"].as_array().unwrap().len() == 100);
+}
+
+#[test]
+fn settings_defaults_and_overrides() {
+    let v = json(&["settings"]);
+    assert_eq!(v["sigma_min_safe"], 0.03);
+    assert_eq!(v["kappa_safe"], 200.0);
+    assert_eq!(v["ik"]["endpoint_pos_m"], 0.02);
+    assert_eq!(v["weights"]["grasp"], 0.2);
+    let dir = tempfile::tempdir().unwrap();
+    let s = dir.path().join("s.json");
+    std::fs::write(&s, r#"{"kappa_safe": 1.0001}"#).unwrap();
+    let v = json(&[
+        "run",
+        &asset("scenes/tray.json"),
+        "--settings",
+        s.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(v["selected"].is_null());
+    std::fs::write(&s, r#"{"kappa_safe": 100, "kapa": 3}"#).unwrap();
+    let (code, _, err) = run(&[
+        "run",
+        &asset("scenes/tray.json"),
+        "--settings",
+        s.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("kapa") && err.contains("s.json"), "{err}");
+    std::fs::write(&s, r#"{"ik": {"endpoint_pos_m": -1}}"#).unwrap();
+    let (code, _, err) = run(&[
+        "run",
+        &asset("scenes/tray.json"),
+        "--settings",
+        s.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
+fn demo_scene_and_validate() {
+    let (code, out, err) = run(&["demo"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("funnel") && out.contains("selected"), "{out}");
+    let (code, out, _) = run(&["scene", "validate", &asset("scenes/book.json")]);
+    assert_eq!(code, 0);
+    assert!(out.contains("valid scene"));
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bad.json");
+    std::fs::write(&p, r#"{"schema_version": 1, "robot": {"name": "rm75"}, "trajectory": [{"t": 0, "pose": {"position": [0,0,0], "quaternion_xyzw": [0,0,0,0]}}, {"t": 1, "pose": {"position": [0,0,0], "quaternion_xyzw": [0,0,0,1]}}]}"#).unwrap();
+    let (code, _, err) = run(&["scene", "validate", p.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("trajectory[0].pose.quaternion_xyzw") && err.contains("bad.json"),
+        "{err}"
+    );
+    // No grasps: a valid run with no selection, exit 0.
+    std::fs::write(&p, r#"{"schema_version": 1, "robot": {"name": "rm75"}, "trajectory": [{"t": 0, "pose": {"position": [0.3,0,0.1], "quaternion_xyzw": [0,0,0,1]}}, {"t": 1, "pose": {"position": [0.3,0.1,0.1], "quaternion_xyzw": [0,0,0,1]}}], "grasps": []}"#).unwrap();
+    let v = json(&["run", p.to_str().unwrap(), "--json"]);
+    assert!(v["selected"].is_null());
+    assert!(v["warnings"][0].as_str().unwrap().contains("no candidates"));
+    let out = dir.path().join("synth.json");
+    let (code, _, _) = run(&[
+        "scene",
+        "synth",
+        "--task",
+        "peg",
+        "--seed",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0);
+    let (code, _, err) = run(&[
+        "scene",
+        "synth",
+        "--task",
+        "pan",
+        "--seed",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+}

@@ -5,11 +5,16 @@
     clippy::print_stdout,
     clippy::needless_range_loop,
     clippy::type_complexity,
+    clippy::needless_pass_by_value,
+    clippy::semicolon_if_nothing_returned,
+    clippy::len_zero,
     missing_docs
 )]
 
 mod cli;
 mod kinematics;
+mod plan;
 mod qgmm;
 mod reference;
+mod scene;
 mod urdf_errors;

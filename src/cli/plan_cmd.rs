@@ -1,0 +1,381 @@
+//! `physv2a run`, `demo`, `settings`, `scene validate|synth`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context as _, Result};
+use clap::{Args, Subcommand, ValueEnum};
+use serde_json::json;
+
+use super::bad;
+use physv2a::plan::{self, Method, Planner, Settings, Trace};
+use physv2a::scene::{Scene, synth};
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub(crate) enum MethodArg {
+    M0,
+    M1,
+    M2,
+}
+
+impl From<MethodArg> for Method {
+    fn from(m: MethodArg) -> Self {
+        match m {
+            MethodArg::M0 => Self::M0,
+            MethodArg::M1 => Self::M1,
+            MethodArg::M2 => Self::M2,
+        }
+    }
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct RunArgs {
+    /// Scene file (JSON).
+    pub(crate) scene: PathBuf,
+    /// Planner method.
+    #[arg(long, value_enum, default_value_t = MethodArg::M2)]
+    pub(crate) method: MethodArg,
+    /// Evaluate every stage for every candidate (all reasons at once).
+    #[arg(long)]
+    pub(crate) all_stages: bool,
+    /// Settings file (JSON, any subset of fields).
+    #[arg(long)]
+    pub(crate) settings: Option<PathBuf>,
+    /// Show one candidate in full.
+    #[arg(long)]
+    pub(crate) candidate: Option<usize>,
+    /// Write the complete trace (JSON) to this file.
+    #[arg(long)]
+    pub(crate) trace: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+#[derive(Subcommand, Debug)]
+pub(crate) enum SceneCmd {
+    /// Validate a scene file and report what it holds.
+    Validate {
+        /// Scene file.
+        file: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Generate a synthetic tabletop scene (book, bowl, peg, tray).
+    Synth {
+        /// Task id.
+        #[arg(long)]
+        task: String,
+        /// Seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+/// Loads settings from a file (or the defaults).
+pub(crate) fn load_settings(path: Option<&Path>) -> Result<Settings> {
+    match path {
+        Some(p) => Ok(Settings::parse(
+            &physv2a::io::read_text(p)?,
+            &p.display().to_string(),
+        )?),
+        None => Ok(Settings::default()),
+    }
+}
+
+/// Loads a scene and plans it.
+pub(crate) fn plan_scene(
+    scene: &Scene,
+    scene_src: &str,
+    base_dir: &Path,
+    settings: &Settings,
+    method: Method,
+) -> Result<Trace> {
+    let model = scene.robot_model(base_dir, scene_src)?;
+    let (file, gmm) = plan::load_qgmm(&model, settings)?;
+    let shell = plan::Shell::sample(&model, settings.workspace.reach_samples, settings.seed);
+    let planner = Planner {
+        model: &model,
+        gmm: &gmm,
+        model_threshold: file.threshold,
+        settings,
+        shell,
+    };
+    Ok(planner.run(scene, method)?)
+}
+
+fn fmt_num(v: f64) -> String {
+    if !v.is_finite() {
+        format!("{v}")
+    } else if v.abs() >= 1000.0 || (v != 0.0 && v.abs() < 1e-3) {
+        format!("{v:.3e}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
+pub(crate) fn summary_json(t: &Trace) -> serde_json::Value {
+    let cands: Vec<_> = t
+        .candidates
+        .iter()
+        .map(|c| {
+            let (verdict, stage, value, threshold, frame, quantity) = match &c.verdict {
+                plan::Verdict::Passed => ("passed", None, None, None, None, None),
+                plan::Verdict::Rejected { stage, value, threshold, frame, quantity } => {
+                    ("rejected", Some(stage.as_str()), Some(*value), Some(*threshold), *frame, Some(quantity.clone()))
+                }
+            };
+            json!({
+                "id": c.id,
+                "confidence": c.confidence,
+                "verdict": verdict,
+                "stage": stage,
+                "value": value,
+                "threshold": threshold,
+                "frame": frame,
+                "quantity": quantity,
+                "score": c.score,
+                "failures": c.failures.iter().map(|f| json!({"stage": f.stage.as_str(), "value": f.value, "threshold": f.threshold, "frame": f.frame})).collect::<Vec<_>>(),
+                "peak_speed_ratio": c.features.peak_speed_ratio,
+            })
+        })
+        .collect();
+    json!({
+        "scene": t.scene_id,
+        "method": t.method.as_str(),
+        "funnel": t.funnel,
+        "paper_funnel": t.paper_funnel,
+        "candidates": cands,
+        "selected": t.selected,
+        "selection_rule": t.selection_rule,
+        "diagnosis": t.diagnosis,
+        "warnings": t.warnings,
+        "timings_ms": t.timings_ms,
+    })
+}
+
+pub(crate) fn print_human(t: &Trace) {
+    println!(
+        "scene {} · method {} · robot {} (tip {}) · {} frames · {} candidates",
+        t.scene_id,
+        t.method.as_str(),
+        t.robot.origin,
+        t.robot.tip,
+        t.times.len(),
+        t.candidates.len()
+    );
+    let funnel: Vec<String> = t
+        .funnel
+        .iter()
+        .map(|f| format!("{} {}", f.stage, f.remaining))
+        .collect();
+    println!("funnel: {}", funnel.join(" → "));
+    let p = &t.paper_funnel;
+    println!(
+        "paper funnel: Raw {} · S-IK {} · E-IK {} · Full {} · Safe {} · Sel. {}",
+        p.raw,
+        p.s_ik,
+        p.e_ik,
+        p.full,
+        p.safe,
+        p.selected.map_or("-".into(), |i| format!("#{i}"))
+    );
+    if t.candidates.is_empty() {
+        println!("no candidates: the scene has no grasps");
+    } else {
+        println!(
+            "{:>4} {:>6}  {:<12} {:>12} {:>12} {:>6} {:>7}  quantity",
+            "id", "conf", "verdict", "value", "threshold", "frame", "score"
+        );
+        for c in &t.candidates {
+            let sel = if Some(c.id) == t.selected { "*" } else { " " };
+            match &c.verdict {
+                plan::Verdict::Passed => println!(
+                    "{sel}{:>3} {:>6.3}  {:<12} {:>12} {:>12} {:>6} {:>7}",
+                    c.id,
+                    c.confidence,
+                    "passed",
+                    "",
+                    "",
+                    "",
+                    c.score.map_or("-".into(), |s| format!("{s:.4}"))
+                ),
+                plan::Verdict::Rejected {
+                    stage,
+                    value,
+                    threshold,
+                    frame,
+                    quantity,
+                } => println!(
+                    "{sel}{:>3} {:>6.3}  {:<12} {:>12} {:>12} {:>6} {:>7}  {quantity}",
+                    c.id,
+                    c.confidence,
+                    stage.as_str(),
+                    fmt_num(*value),
+                    fmt_num(*threshold),
+                    frame.map_or("-".into(), |f| f.to_string()),
+                    "-"
+                ),
+            }
+        }
+    }
+    match t.selected_candidate() {
+        Some(c) => println!(
+            "selected: #{} (confidence {:.3}{}) — {}",
+            c.id,
+            c.confidence,
+            c.score.map_or(String::new(), |s| format!(", score {s:.4}")),
+            t.selection_rule
+        ),
+        None => println!("selected: none — {}", t.selection_rule),
+    }
+    if let Some(d) = &t.diagnosis {
+        println!("diagnosis: {}", d.summary);
+        for f in &d.findings {
+            println!(
+                "  - {}: {}{}",
+                f.id,
+                f.description,
+                f.passing_early_stages
+                    .map_or(" (suspicion, untested)".into(), |n| format!(
+                        " → {n} pass the early stages"
+                    ))
+            );
+        }
+    }
+    for w in &t.warnings {
+        println!("warning: {w}");
+    }
+    let tm: Vec<String> = t
+        .timings_ms
+        .iter()
+        .map(|(k, v)| format!("{k} {v:.2}"))
+        .collect();
+    println!("timings (ms): {}", tm.join(", "));
+}
+
+pub(crate) fn run(a: &RunArgs) -> Result<()> {
+    let mut settings = load_settings(a.settings.as_deref())?;
+    if a.all_stages {
+        settings.all_stages = true;
+    }
+    let src = a.scene.display().to_string();
+    let scene = Scene::load(&a.scene)?;
+    let base = a.scene.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let trace = plan_scene(&scene, &src, &base, &settings, a.method.into())?;
+    if let Some(p) = &a.trace {
+        physv2a::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
+    }
+    if let Some(id) = a.candidate {
+        let c = trace.candidates.get(id).ok_or_else(|| {
+            bad(format!(
+                "--candidate: {id} is not a candidate id (the scene has {})",
+                trace.candidates.len()
+            ))
+        })?;
+        if a.json {
+            println!("{}", serde_json::to_string(c)?);
+        } else {
+            println!(
+                "candidate #{} (confidence {:.3}, source {:?}): {:?}",
+                c.id, c.confidence, c.source_id, c.verdict
+            );
+            for s in &c.stages {
+                println!(
+                    "  {:<12} {:<6} value {:>12} threshold {:>12} frame {:>4}  {}",
+                    s.stage.as_str(),
+                    if s.passed { "pass" } else { "FAIL" },
+                    fmt_num(s.value),
+                    fmt_num(s.threshold),
+                    s.frame.map_or("-".into(), |f| f.to_string()),
+                    s.quantity
+                );
+            }
+            println!("  features: {}", serde_json::to_string(&c.features)?);
+        }
+        return Ok(());
+    }
+    if a.json {
+        println!("{}", serde_json::to_string(&summary_json(&trace))?);
+    } else {
+        print_human(&trace);
+    }
+    Ok(())
+}
+
+pub(crate) fn scene(cmd: SceneCmd) -> Result<()> {
+    match cmd {
+        SceneCmd::Validate { file, json } => {
+            let s = Scene::load(&file)?;
+            let src = file.display().to_string();
+            let base = file.parent().unwrap_or(Path::new(".")).to_path_buf();
+            let model = s.robot_model(&base, &src)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string(&json!({
+                        "valid": true, "id": s.id, "frames": s.frames(), "grasps": s.grasps.len(),
+                        "duration_s": s.times[s.times.len() - 1] - s.times[0], "robot": model.origin, "tip": model.tip_link,
+                        "task": s.file.task.id, "warnings": s.warnings,
+                    }))?
+                );
+            } else {
+                println!(
+                    "{src}: valid scene {} — {} frames over {:.2} s, {} grasp candidates, robot {} (tip {})",
+                    s.id,
+                    s.frames(),
+                    s.times[s.times.len() - 1] - s.times[0],
+                    s.grasps.len(),
+                    model.origin,
+                    model.tip_link
+                );
+                for w in &s.warnings {
+                    println!("warning: {w}");
+                }
+            }
+            Ok(())
+        }
+        SceneCmd::Synth { task, seed, out } => {
+            let f = synth::generate(&task, seed).ok_or_else(|| {
+                bad(format!(
+                    "--task: \"{task}\" is not one of {}",
+                    synth::TASKS.join(", ")
+                ))
+            })?;
+            physv2a::io::write_atomic(&out, serde_json::to_string_pretty(&f)?.as_bytes())?;
+            println!(
+                "wrote {} ({} frames, {} grasps)",
+                out.display(),
+                f.trajectory.len(),
+                f.grasps.len()
+            );
+            Ok(())
+        }
+    }
+}
+
+/// The shipped demo scene.
+pub(crate) const DEMO_SCENE: &str = include_str!("../../assets/scenes/demo.json");
+
+pub(crate) fn demo() -> Result<()> {
+    let scene =
+        Scene::parse(DEMO_SCENE, "assets/scenes/demo.json").context("the shipped demo scene")?;
+    let settings = Settings::default();
+    let trace = plan_scene(
+        &scene,
+        "assets/scenes/demo.json",
+        Path::new("."),
+        &settings,
+        Method::M2,
+    )?;
+    print_human(&trace);
+    Ok(())
+}
+
+pub(crate) fn settings_cmd() -> Result<()> {
+    println!("{}", serde_json::to_string_pretty(&Settings::default())?);
+    Ok(())
+}

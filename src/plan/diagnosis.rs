@@ -1,0 +1,208 @@
+//! Whole-scene diagnosis. When nearly every candidate fails an early stage, the usual cause is
+//! a convention mismatch rather than the robot: approach along x instead of z, millimetres,
+//! wxyz quaternions, transposed rotation blocks, the gripper base given instead of the TCP, or
+//! grasps in the object frame. Each alternative that can be tested on the scene alone is
+//! re-run through the early stages (workspace, QGMM, start IK); poses in a camera frame need a
+//! camera-to-base transform the scene lacks, so that one is only reported as a suspicion.
+
+use super::gate::{GateContext, qgmm_stage, workspace_stage};
+use super::trace::{CandidateTrace, Diagnosis, DiagnosisFinding, StageId};
+use crate::math::{Mat3, Pose, Vec3, quat};
+use crate::robot::{self, Data, IkOptions};
+use crate::scene::Scene;
+
+const EARLY: [StageId; 3] = [StageId::Workspace, StageId::Qgmm, StageId::StartIk];
+
+/// Fraction of candidates that must fail an early stage for the diagnosis to run.
+pub(crate) const TRIGGER_FRACTION: f64 = 0.9;
+
+fn early_pass(ctx: &GateContext<'_>, data: &mut Data, object: &[Pose], grasps: &[Pose]) -> usize {
+    let ik = &ctx.settings.ik;
+    let opts = IkOptions {
+        restarts: ik.start_restarts.min(4),
+        max_iters: ik.max_iters,
+        seed: ctx.settings.seed,
+        l0_m: ctx.settings.l0_m,
+        ..IkOptions::default()
+    };
+    let mut q = vec![0.0; ctx.model.dof()];
+    grasps
+        .iter()
+        .filter(|g| {
+            let tcp = super::fuse::fuse(object, g);
+            if !workspace_stage(ctx, &tcp).passed || !qgmm_stage(ctx, &tcp).0.passed {
+                return false;
+            }
+            let r = robot::solve_into(ctx.model, data, &tcp[0], &ctx.home, &opts, &mut q);
+            r.pos_err <= ik.endpoint_pos_m && r.rot_err <= ik.endpoint_rot_rad
+        })
+        .count()
+}
+
+fn reinterpret_wxyz(scene: &Scene) -> Option<(Vec<Pose>, Vec<Pose>)> {
+    let f = &scene.file;
+    let conv = |p: &crate::scene::PoseFile| -> Option<Pose> {
+        let pos = p.position?;
+        let q = p.quaternion_xyzw?;
+        let q = quat::normalize([q[1], q[2], q[3], q[0]])?;
+        Some(Pose::from_pos_quat(pos, q))
+    };
+    let obj: Option<Vec<Pose>> = f.trajectory.iter().map(|t| conv(&t.pose)).collect();
+    let gr: Option<Vec<Pose>> = f.grasps.iter().map(|g| conv(&g.pose)).collect();
+    Some((obj?, gr?))
+}
+
+fn uses_matrices(scene: &Scene) -> bool {
+    scene.file.grasps.iter().any(|g| g.pose.matrix.is_some())
+        || scene
+            .file
+            .trajectory
+            .iter()
+            .any(|t| t.pose.matrix.is_some())
+}
+
+/// Runs the diagnosis when at least [`TRIGGER_FRACTION`] of the candidates fail an early stage.
+pub(crate) fn diagnose(
+    ctx: &GateContext<'_>,
+    scene: &Scene,
+    cands: &[CandidateTrace],
+) -> Option<Diagnosis> {
+    if cands.is_empty() {
+        return None;
+    }
+    let early_fail = cands
+        .iter()
+        .filter(|c| c.verdict.stage().is_some_and(|s| EARLY.contains(&s)))
+        .count();
+    if (early_fail as f64) < TRIGGER_FRACTION * cands.len() as f64 {
+        return None;
+    }
+    let mut data = Data::new(ctx.model);
+    let grasps: Vec<Pose> = scene.grasps.iter().map(|g| g.pose).collect();
+    let obj = &scene.object;
+    let as_given = cands.len() - early_fail;
+    let mut findings = Vec::new();
+    let mut test = |id: &str, desc: String, object: &[Pose], g: &[Pose]| {
+        let n = early_pass(ctx, &mut data, object, g);
+        findings.push(DiagnosisFinding {
+            id: id.into(),
+            description: desc,
+            passing_early_stages: Some(n),
+            would_fix: n > as_given && n >= (cands.len() / 5).max(1),
+        });
+    };
+    // Approach along +x (graspnet / AnyGrasp convention) instead of +z.
+    let ry = Mat3::new(0.0, 0.0, 1.0, 0.0, 1.0, 0.0, -1.0, 0.0, 0.0);
+    let gx: Vec<Pose> = grasps
+        .iter()
+        .map(|g| g.mul(&Pose::new(ry, Vec3::zeros())))
+        .collect();
+    test("approach_x", "grasp frames approach along +x (graspnet/AnyGrasp) rather than +z: rotate each grasp by Ry(+90 deg)".into(), obj, &gx);
+    // Millimetres.
+    let mm = |p: &Pose| Pose::new(p.rot, p.pos * 1e-3);
+    let om: Vec<Pose> = obj.iter().map(mm).collect();
+    let gm: Vec<Pose> = grasps.iter().map(mm).collect();
+    test(
+        "millimetres",
+        "positions are in millimetres: divide every position by 1000".into(),
+        &om,
+        &gm,
+    );
+    // wxyz quaternions.
+    if let Some((o, g)) = reinterpret_wxyz(scene) {
+        test(
+            "wxyz",
+            "quaternions were written [w, x, y, z]: read them as such".into(),
+            &o,
+            &g,
+        );
+    }
+    // Transposed rotation blocks (column-major rotation with the translation in the last column).
+    if uses_matrices(scene) {
+        let tr = |p: &Pose| Pose::new(p.rot.transpose(), p.pos);
+        let o: Vec<Pose> = obj.iter().map(tr).collect();
+        let g: Vec<Pose> = grasps.iter().map(tr).collect();
+        test(
+            "transposed_rotation",
+            "matrices were written column-major: transpose each rotation block".into(),
+            &o,
+            &g,
+        );
+    }
+    // Gripper base instead of the TCP: the TCP lies a depth d further along +z.
+    for d in [ctx.settings.l0_m, 0.1034] {
+        let g: Vec<Pose> = grasps
+            .iter()
+            .map(|p| p.mul(&Pose::from_translation(Vec3::new(0.0, 0.0, d))))
+            .collect();
+        test(
+            "depth_offset",
+            format!("grasps are the gripper base, not the TCP: move each {d:.4} m along its +z"),
+            obj,
+            &g,
+        );
+    }
+    // Grasps in the object frame.
+    let g: Vec<Pose> = grasps.iter().map(|p| obj[0].mul(p)).collect();
+    test(
+        "object_frame",
+        "grasps are in the object frame: pre-multiply by the first object pose".into(),
+        obj,
+        &g,
+    );
+    findings.sort_by(|a, b| {
+        b.passing_early_stages
+            .cmp(&a.passing_early_stages)
+            .then(a.id.cmp(&b.id))
+    });
+    // Camera frame: only a suspicion (no camera-to-base transform in the scene).
+    let below = scene
+        .object
+        .iter()
+        .filter(|p| p.pos.z < ctx.table_z)
+        .count();
+    let far = scene
+        .object
+        .iter()
+        .filter(|p| (p.pos - ctx.shell.shoulder).norm() > ctx.shell.max_reach)
+        .count();
+    if !findings.iter().any(|f| f.would_fix) && (below > 0 || far > 0) {
+        findings.push(DiagnosisFinding {
+            id: "camera_frame".into(),
+            description: format!(
+                "{below} object frames lie below the table and {far} beyond the robot's reach: the poses may be in the camera frame; convert them with the camera-to-base transform (not testable without it)"
+            ),
+            passing_early_stages: None,
+            would_fix: false,
+        });
+    }
+    let fixes: Vec<&DiagnosisFinding> = findings.iter().filter(|f| f.would_fix).collect();
+    let summary = if let Some(best) = fixes.first() {
+        format!(
+            "{early_fail} of {} candidates fail at workspace/qgmm/start_ik. Most likely: {} ({} would pass the early stages instead of {as_given}).",
+            cands.len(),
+            best.description,
+            best.passing_early_stages.unwrap_or(0)
+        )
+    } else {
+        format!(
+            "{early_fail} of {} candidates fail at workspace/qgmm/start_ik, and no tested convention change helps: the task is likely out of this robot's reach as placed{}.",
+            cands.len(),
+            if findings.iter().any(|f| f.id == "camera_frame") {
+                ", or the poses are in the camera frame"
+            } else {
+                ""
+            }
+        )
+    };
+    Some(Diagnosis {
+        trigger: format!(
+            "{early_fail}/{} candidates rejected at an early stage (>= {:.0} %)",
+            cands.len(),
+            TRIGGER_FRACTION * 100.0
+        ),
+        passing_as_given: as_given,
+        findings,
+        summary,
+    })
+}

@@ -1,0 +1,254 @@
+//! Planning: fusion (Eq. 3–5), the hierarchical reachability gate (Eq. 8–11), the
+//! execution-suitability score (Eq. 20–21), methods M0–M2, the whole-scene diagnosis, and the
+//! [`Trace`] that records all of it.
+
+mod diagnosis;
+pub mod fuse;
+pub mod gate;
+pub mod score;
+pub mod settings;
+pub mod trace;
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+pub use gate::{GateContext, Shell, StageClock};
+pub use settings::Settings;
+pub use trace::{CandidateTrace, Method, StageId, Trace, Verdict};
+
+use crate::reach::Gmm;
+use crate::robot::{Data, Model};
+use crate::scene::Scene;
+use crate::{Error, Result};
+
+/// The QGMM model for a robot: `settings.qgmm_model` when given, else the shipped model of a
+/// shipped robot. A model trained for another robot, tip or TCP is refused naming both.
+pub fn load_qgmm(model: &Model, settings: &Settings) -> Result<(crate::reach::QgmmFile, Gmm)> {
+    let (file, gmm, src) = match &settings.qgmm_model {
+        Some(p) => {
+            let (f, g) = crate::reach::QgmmFile::load(std::path::Path::new(p))?;
+            (f, g, p.clone())
+        }
+        None => match crate::reach::shipped_model(&model.origin) {
+            Some(r) => {
+                let (f, g) = r?;
+                (f, g, format!("shipped QGMM model for {}", model.origin))
+            }
+            None => {
+                return Err(Error::invalid(
+                    "settings",
+                    "qgmm_model",
+                    format!(
+                        "no shipped QGMM model for robot {}: train one with `physv2a qgmm train --robot {} --out FILE` and set qgmm_model in a --settings file",
+                        model.origin, model.origin
+                    ),
+                ));
+            }
+        },
+    };
+    file.check_robot(model, &src)?;
+    Ok((file, gmm))
+}
+
+/// The inputs of a run besides the scene.
+#[derive(Debug)]
+pub struct Planner<'a> {
+    /// Robot.
+    pub model: &'a Model,
+    /// Reachability prior.
+    pub gmm: &'a Gmm,
+    /// The model's τ (overridden by `settings.qgmm_threshold`).
+    pub model_threshold: f64,
+    /// Settings.
+    pub settings: &'a Settings,
+    /// The robot's workspace shell ([`Shell::sample`]; a property of the robot, computed once).
+    pub shell: Shell,
+}
+
+fn funnel(cands: &[CandidateTrace], stages: &[StageId]) -> Vec<trace::FunnelEntry> {
+    let mut out = vec![trace::FunnelEntry {
+        stage: "raw".into(),
+        remaining: cands.len(),
+    }];
+    for (k, s) in stages.iter().enumerate() {
+        let remaining = cands
+            .iter()
+            .filter(|c| {
+                stages[..=k]
+                    .iter()
+                    .all(|st| c.stages.iter().any(|r| r.stage == *st && r.passed))
+            })
+            .count();
+        out.push(trace::FunnelEntry {
+            stage: s.as_str().into(),
+            remaining,
+        });
+    }
+    out
+}
+
+impl Planner<'_> {
+    /// Runs `method` on `scene` and returns the complete trace. Candidates are evaluated in
+    /// parallel (one [`Data`] per worker); the trace without timings is identical on any number
+    /// of threads.
+    pub fn run(&self, scene: &Scene, method: Method) -> Result<Trace> {
+        let start = Instant::now();
+        let s = self.settings;
+        let model = self.model;
+        let home = match &s.ik.home {
+            Some(h) if h.len() == model.dof() => h.clone(),
+            Some(h) => {
+                return Err(Error::invalid(
+                    "settings",
+                    "ik.home",
+                    format!(
+                        "has {} values, the robot has {} joints",
+                        h.len(),
+                        model.dof()
+                    ),
+                ));
+            }
+            None => model.mid_configuration(),
+        };
+        let shell = self.shell;
+        let table_z = s.table_z.unwrap_or(scene.file.table_z);
+        let tau = s.qgmm_threshold.unwrap_or(self.model_threshold);
+        let ctx = GateContext {
+            model,
+            gmm: self.gmm,
+            tau,
+            settings: s,
+            shell,
+            table_z,
+            times: &scene.times,
+            object: &scene.object,
+            home,
+        };
+        let all = s.all_stages || method == Method::M1;
+        let results: Vec<(CandidateTrace, StageClock)> = scene
+            .grasps
+            .par_iter()
+            .enumerate()
+            .map_init(
+                || Data::new(model),
+                |data, (i, g)| {
+                    let mut clock = StageClock::default();
+                    let c = gate::evaluate(&ctx, data, i, g, all, &mut clock);
+                    (c, clock)
+                },
+            )
+            .collect();
+        let mut timings: BTreeMap<String, f64> = BTreeMap::new();
+        let mut cands = Vec::with_capacity(results.len());
+        for (c, clock) in results {
+            for (k, v) in clock.secs {
+                *timings.entry(k.to_owned()).or_default() += v * 1e3;
+            }
+            cands.push(c);
+        }
+        let mut stages: Vec<StageId> = StageId::GATE.to_vec();
+        if s.joint_speed_stage {
+            stages.push(StageId::JointSpeed);
+        }
+        let survivors: Vec<usize> = cands
+            .iter()
+            .filter(|c| c.verdict.passed())
+            .map(|c| c.id)
+            .collect();
+        let t_score = Instant::now();
+        let best_scored = score::score_survivors(&mut cands, &survivors, &s.weights);
+        timings.insert("score".into(), t_score.elapsed().as_secs_f64() * 1e3);
+        let (selected, rule) = match method {
+            Method::M0 => (
+                cands
+                    .iter()
+                    .fold(None::<&CandidateTrace>, |b, c| match b {
+                        Some(b) if b.confidence >= c.confidence => Some(b),
+                        _ => Some(c),
+                    })
+                    .map(|c| c.id),
+                "M0: the highest-confidence grasp, executed directly (gate verdicts recorded, not applied)".to_owned(),
+            ),
+            Method::M1 => {
+                let ik_ok = |c: &CandidateTrace| {
+                    [StageId::StartIk, StageId::EndIk, StageId::FullIk]
+                        .iter()
+                        .all(|st| c.stages.iter().any(|r| r.stage == *st && r.passed))
+                };
+                (
+                    cands
+                        .iter()
+                        .filter(|c| ik_ok(c))
+                        .fold(None::<&CandidateTrace>, |b, c| match b {
+                            Some(b) if b.features.ik_residual_sum <= c.features.ik_residual_sum => Some(b),
+                            _ => Some(c),
+                        })
+                        .map(|c| c.id),
+                    "M1 Full-Traj. IK: the IK-valid candidate (start, end and full IK) with the lowest accumulated residual sum_t (pos/l0 + rot)".to_owned(),
+                )
+            }
+            Method::M2 => (
+                best_scored,
+                "M2: reachability gate, then the maximum execution-suitability score (Eq. 20-21)".to_owned(),
+            ),
+        };
+        let funnel = funnel(&cands, &stages);
+        let at = |st: StageId| {
+            funnel
+                .iter()
+                .find(|f| f.stage == st.as_str())
+                .map_or(0, |f| f.remaining)
+        };
+        let paper_funnel = trace::PaperFunnel {
+            raw: cands.len(),
+            s_ik: at(StageId::StartIk),
+            e_ik: at(StageId::EndIk),
+            full: at(StageId::FullIk),
+            safe: at(StageId::Singularity),
+            selected,
+            score: selected.and_then(|i| cands[i].score),
+        };
+        let t_diag = Instant::now();
+        let diagnosis = diagnosis::diagnose(&ctx, scene, &cands);
+        timings.insert("diagnosis".into(), t_diag.elapsed().as_secs_f64() * 1e3);
+        let mut warnings = scene.warnings.clone();
+        if cands.is_empty() {
+            warnings.push("no candidates: the scene has no grasps".into());
+        } else if selected.is_none() {
+            warnings.push(format!(
+                "no selection: no candidate satisfies {}",
+                method.as_str()
+            ));
+        }
+        timings.insert("total".into(), start.elapsed().as_secs_f64() * 1e3);
+        Ok(Trace {
+            schema_version: trace::TRACE_SCHEMA_VERSION,
+            program_version: env!("CARGO_PKG_VERSION").into(),
+            scene_id: scene.id.clone(),
+            method,
+            settings: s.clone(),
+            robot: trace::RobotSummary {
+                origin: model.origin.clone(),
+                tip: model.tip_link.clone(),
+                joint_names: model.joint_names(),
+                shoulder: [shell.shoulder.x, shell.shoulder.y, shell.shoulder.z],
+                max_reach_m: shell.max_reach,
+            },
+            qgmm_threshold: tau,
+            table_z,
+            times: scene.times.clone(),
+            object: scene.object.iter().map(trace::pose_row).collect(),
+            target: scene.target.as_ref().map(trace::pose_row),
+            candidates: cands,
+            funnel,
+            paper_funnel,
+            selected,
+            selection_rule: rule,
+            diagnosis,
+            warnings,
+            timings_ms: timings,
+        })
+    }
+}

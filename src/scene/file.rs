@@ -1,0 +1,142 @@
+//! The scene file as serde types (`deny_unknown_fields` everywhere: a misspelt key is an error,
+//! not a silently ignored field).
+
+use serde::{Deserialize, Serialize};
+
+/// The schema version this program reads and writes.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// A pose: `position` + `quaternion_xyzw`, or a row-major 4 × 4 `matrix`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseFile {
+    /// Position (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position: Option<[f64; 3]>,
+    /// Unit quaternion `[x, y, z, w]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quaternion_xyzw: Option<[f64; 4]>,
+    /// Row-major homogeneous matrix (bottom row `0 0 0 1`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub matrix: Option<[[f64; 4]; 4]>,
+}
+
+impl PoseFile {
+    /// Position + quaternion (`w ≥ 0`) form of a pose.
+    pub fn from_pose(p: &crate::math::Pose) -> Self {
+        Self {
+            position: Some([p.pos.x, p.pos.y, p.pos.z]),
+            quaternion_xyzw: Some(p.quaternion_xyzw()),
+            matrix: None,
+        }
+    }
+}
+
+/// The robot: a shipped `name` or a `urdf` path, optionally with a tip and TCP offset.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    /// Shipped robot (`rm75`, `panda`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// URDF path (relative to the scene file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf: Option<String>,
+    /// Tip link (default: the robot's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip: Option<String>,
+    /// `tip_from_tcp` (default: the robot's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tcp_offset: Option<PoseFile>,
+}
+
+/// One frame of the object trajectory.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectoryFrameFile {
+    /// Time (s).
+    pub t: f64,
+    /// `base_from_object`.
+    pub pose: PoseFile,
+}
+
+/// One grasp candidate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspFile {
+    /// Canonical grasp: TCP pose in the base frame at frame 0 (+z approach, +y closing).
+    pub pose: PoseFile,
+    /// Local grasp confidence.
+    pub confidence: f64,
+    /// Jaw width (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub width_m: Option<f64>,
+    /// Upstream id.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source_id: Option<String>,
+}
+
+/// Per-axis tolerances of the task target.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToleranceFile {
+    /// Position tolerance per base axis (m).
+    pub position_m: [f64; 3],
+    /// Rotation tolerance per base axis (rad).
+    pub rotation_rad: [f64; 3],
+}
+
+/// The task's evaluation target.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetFile {
+    /// Target object pose (base frame).
+    pub pose: PoseFile,
+    /// Per-axis tolerances.
+    pub tolerance: ToleranceFile,
+}
+
+/// The task.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskFile {
+    /// Task id (`book`, `bowl`, `peg`, `tray` for the synthetic benchmark).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub id: Option<String>,
+    /// Instruction text.
+    #[serde(default)]
+    pub instruction: String,
+    /// Key-frame image paths.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub key_frames: Vec<String>,
+    /// Phase boundaries `[end of departure, start of target arrival]` (frame indices).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phase_frames: Option<[usize; 2]>,
+    /// Evaluation target.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<TargetFile>,
+}
+
+/// The scene file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Must be [`SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// Scene id.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub id: Option<String>,
+    /// Robot.
+    pub robot: RobotFile,
+    /// Table height (m, base frame).
+    #[serde(default)]
+    pub table_z: f64,
+    /// Object trajectory.
+    pub trajectory: Vec<TrajectoryFrameFile>,
+    /// Grasp candidates (may be empty).
+    #[serde(default)]
+    pub grasps: Vec<GraspFile>,
+    /// Task.
+    #[serde(default)]
+    pub task: TaskFile,
+}
