@@ -46,6 +46,28 @@ pub fn read_text(path: &Path) -> Result<String> {
     })
 }
 
+/// A UUID-shaped id derived from a text (FNV-1a, two offsets): the same text gives the same id.
+/// Recording ids are derived from sessions this way so a replay reproduces the recording.
+pub fn stable_id(text: &str) -> String {
+    let h = |offset: u64| {
+        let mut x = offset;
+        for b in text.bytes() {
+            x ^= u64::from(b);
+            x = x.wrapping_mul(0x100_0000_01b3);
+        }
+        x
+    };
+    let (a, b) = (h(0xcbf2_9ce4_8422_2325), h(0x8422_2325_cbf2_9ce4));
+    format!(
+        "{:08x}-{:04x}-{:04x}-{:04x}-{:012x}",
+        a >> 32,
+        (a >> 16) & 0xffff,
+        a & 0xffff,
+        b >> 48,
+        b & 0xffff_ffff_ffff
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -18,6 +18,8 @@ pub mod io;
 pub mod math;
 pub mod plan;
 pub mod reach;
+#[cfg(feature = "rerun")]
+pub mod record;
 pub mod robot;
 pub mod scene;
 

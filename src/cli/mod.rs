@@ -8,6 +8,7 @@
 mod args;
 mod plan_cmd;
 mod qgmm_cmd;
+mod record_cmd;
 mod robot_cmd;
 
 use std::process::ExitCode;
@@ -47,8 +48,30 @@ enum Command {
     Qgmm(qgmm_cmd::QgmmCmd),
     /// Plan a scene: fusion, reachability gate, score, selection.
     Run(plan_cmd::RunArgs),
-    /// Run the full pipeline on the shipped demo scene.
-    Demo,
+    /// Run the full pipeline on the shipped demo scene; writes sessions/demo.rrd and
+    /// sessions/demo.session.json.
+    Demo {
+        /// Live viewer options.
+        #[command(flatten)]
+        viewer: record_cmd::ViewerArgs,
+    },
+    /// Re-run a saved session (the trace without timings is identical).
+    Replay {
+        /// Session file (`sessions/<name>.session.json`).
+        session: std::path::PathBuf,
+        /// Save a Rerun recording of the replay.
+        #[arg(long)]
+        record: Option<std::path::PathBuf>,
+        /// Write the complete trace (JSON).
+        #[arg(long)]
+        trace: Option<std::path::PathBuf>,
+        /// Print the JSON summary.
+        #[arg(long)]
+        json: bool,
+        /// Live viewer options.
+        #[command(flatten)]
+        viewer: record_cmd::ViewerArgs,
+    },
     /// Print the full default settings (JSON).
     Settings,
     /// Scene files: validate, synthesise.
@@ -110,7 +133,14 @@ pub(crate) fn main() -> ExitCode {
         Command::Robot(cmd) => robot_cmd::run(cmd),
         Command::Qgmm(cmd) => qgmm_cmd::run(cmd),
         Command::Run(a) => plan_cmd::run(&a),
-        Command::Demo => plan_cmd::demo(),
+        Command::Demo { viewer } => plan_cmd::demo(&viewer),
+        Command::Replay {
+            session,
+            record,
+            trace,
+            json,
+            viewer,
+        } => plan_cmd::replay(&session, record.as_deref(), trace.as_deref(), json, &viewer),
         Command::Settings => plan_cmd::settings_cmd(),
         Command::Scene(cmd) => plan_cmd::scene(cmd),
     };

@@ -49,6 +49,12 @@ pub(crate) struct RunArgs {
     /// Print JSON.
     #[arg(long)]
     pub(crate) json: bool,
+    /// Save a Rerun recording (.rrd) of the run.
+    #[arg(long)]
+    pub(crate) record: Option<PathBuf>,
+    /// Live viewer options.
+    #[command(flatten)]
+    pub(crate) viewer: super::record_cmd::ViewerArgs,
 }
 
 #[derive(Subcommand, Debug)]
@@ -269,6 +275,22 @@ pub(crate) fn run(a: &RunArgs) -> Result<()> {
     if let Some(p) = &a.trace {
         physv2a::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
     }
+    #[cfg(feature = "rerun")]
+    if a.record.is_some() || a.viewer.serve || a.viewer.connect.is_some() || a.viewer.spawn {
+        let session = super::record_cmd::Session::new(&scene, &settings, a.method.into());
+        super::record_cmd::emit(
+            &trace,
+            a.record.as_deref(),
+            &session.recording_id(),
+            &a.viewer,
+        )?;
+    }
+    #[cfg(not(feature = "rerun"))]
+    if a.record.is_some() {
+        return Err(bad(
+            "--record: this build has no Rerun support (built without the `rerun` feature)",
+        ));
+    }
     if let Some(id) = a.candidate {
         let c = trace.candidates.get(id).ok_or_else(|| {
             bad(format!(
@@ -360,7 +382,8 @@ pub(crate) fn scene(cmd: SceneCmd) -> Result<()> {
 /// The shipped demo scene.
 pub(crate) const DEMO_SCENE: &str = include_str!("../../assets/scenes/demo.json");
 
-pub(crate) fn demo() -> Result<()> {
+/// Runs the shipped demo scene; writes `sessions/demo.rrd` and `sessions/demo.session.json`.
+pub(crate) fn demo(viewer: &super::record_cmd::ViewerArgs) -> Result<()> {
     let scene =
         Scene::parse(DEMO_SCENE, "assets/scenes/demo.json").context("the shipped demo scene")?;
     let settings = Settings::default();
@@ -372,6 +395,52 @@ pub(crate) fn demo() -> Result<()> {
         Method::M2,
     )?;
     print_human(&trace);
+    let session = super::record_cmd::Session::new(&scene, &settings, Method::M2);
+    let dir = Path::new("sessions");
+    super::record_cmd::save_session(&dir.join("demo.session.json"), &session)?;
+    #[cfg(feature = "rerun")]
+    super::record_cmd::emit(
+        &trace,
+        Some(&dir.join("demo.rrd")),
+        &session.recording_id(),
+        viewer,
+    )?;
+    #[cfg(not(feature = "rerun"))]
+    let _ = viewer;
+    println!("session: {}", dir.join("demo.session.json").display());
+    Ok(())
+}
+
+/// Re-runs a saved session; the trace (without timings) is identical.
+pub(crate) fn replay(
+    path: &Path,
+    record: Option<&Path>,
+    trace_out: Option<&Path>,
+    json: bool,
+    viewer: &super::record_cmd::ViewerArgs,
+) -> Result<()> {
+    let session = super::record_cmd::load_session(path)?;
+    let src = path.display().to_string();
+    let scene = Scene::from_file(session.scene.clone(), &src, &session.scene_id)?;
+    let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let trace = plan_scene(&scene, &src, &base, &session.settings, session.method)?;
+    if let Some(p) = trace_out {
+        physv2a::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
+    }
+    #[cfg(feature = "rerun")]
+    super::record_cmd::emit(&trace, record, &session.recording_id(), viewer)?;
+    #[cfg(not(feature = "rerun"))]
+    {
+        let _ = viewer;
+        if record.is_some() {
+            return Err(bad("--record: this build has no Rerun support"));
+        }
+    }
+    if json {
+        println!("{}", serde_json::to_string(&summary_json(&trace))?);
+    } else {
+        print_human(&trace);
+    }
     Ok(())
 }
 

@@ -89,6 +89,37 @@ fn funnel(cands: &[CandidateTrace], stages: &[StageId]) -> Vec<trace::FunnelEntr
     out
 }
 
+/// Translational velocity ellipsoids along a joint trajectory (SVD of the 3 × n block `J_v`).
+pub fn ellipsoids(model: &Model, joints: &[Vec<f64>]) -> Vec<trace::Ellipsoid> {
+    let mut data = Data::new(model);
+    joints
+        .iter()
+        .map(|q| {
+            crate::robot::jacobian(model, &mut data, q);
+            // J_v J_vᵀ = U Σ² Uᵀ: eigen-decomposition of the 3 × 3 Gram matrix.
+            let mut g = crate::math::Mat3::zeros();
+            for i in 0..model.dof() {
+                let c = data.jacobian_column(i);
+                let v = crate::math::Vec3::new(c[0], c[1], c[2]);
+                g += v * v.transpose();
+            }
+            let eig = nalgebra::SymmetricEigen::new(g);
+            let mut u = eig.eigenvectors;
+            if u.determinant() < 0.0 {
+                u.set_column(2, &(-u.column(2)));
+            }
+            let q = crate::math::quat::canonical_w_positive(crate::math::quat::from_rotation(&u));
+            let half = eig.eigenvalues.map(|l| l.max(0.0).sqrt());
+            let p = data.tcp.pos;
+            trace::Ellipsoid {
+                center: [p.x, p.y, p.z],
+                half_axes: [half[0], half[1], half[2]],
+                quaternion_xyzw: q,
+            }
+        })
+        .collect()
+}
+
 impl Planner<'_> {
     /// Runs `method` on `scene` and returns the complete trace. Candidates are evaluated in
     /// parallel (one [`Data`] per worker); the trace without timings is identical on any number
@@ -210,6 +241,10 @@ impl Planner<'_> {
             selected,
             score: selected.and_then(|i| cands[i].score),
         };
+        let selected_ellipsoids = selected
+            .and_then(|i| cands[i].joints.as_ref())
+            .map(|js| ellipsoids(model, js))
+            .unwrap_or_default();
         let t_diag = Instant::now();
         let diagnosis = diagnosis::diagnose(&ctx, scene, &cands);
         timings.insert("diagnosis".into(), t_diag.elapsed().as_secs_f64() * 1e3);
@@ -247,6 +282,7 @@ impl Planner<'_> {
             selected,
             selection_rule: rule,
             diagnosis,
+            selected_ellipsoids,
             warnings,
             timings_ms: timings,
         })

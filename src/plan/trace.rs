@@ -334,11 +334,26 @@ pub struct Trace {
     pub selection_rule: String,
     /// Whole-scene diagnosis, when it fired.
     pub diagnosis: Option<Diagnosis>,
+    /// Translational manipulability ellipsoid of the selected trajectory per waypoint.
+    pub selected_ellipsoids: Vec<Ellipsoid>,
     /// Warnings from loading and planning.
     pub warnings: Vec<String>,
     /// Time per stage (ms, summed over candidates; `total` is wall clock). Excluded from
     /// determinism comparisons.
     pub timings_ms: BTreeMap<String, f64>,
+}
+
+/// The translational velocity-manipulability ellipsoid at one waypoint: from the SVD of the
+/// unscaled translational Jacobian block `J_v = U Σ Vᵀ` (3 × n, m per rad).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Ellipsoid {
+    /// Centre: the TCP position (base frame, m).
+    pub center: [f64; 3],
+    /// Half-axes = singular values of `J_v` (m per rad), in the order of `quaternion_xyzw`'s
+    /// x, y, z axes.
+    pub half_axes: [f64; 3],
+    /// Orientation of the singular vectors `U` (det +1) in base axes.
+    pub quaternion_xyzw: [f64; 4],
 }
 
 /// Current trace schema version.

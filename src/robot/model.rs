@@ -37,6 +37,8 @@ pub struct Joint {
     pub child_link: String,
     /// Unit joint axis in the joint frame, as in the URDF.
     pub axis: [f64; 3],
+    /// URDF `<origin>`: parent link frame → joint frame at q = 0.
+    pub origin: Pose,
     /// When the URDF declares `<mimic>`: the mimicked joint's name. The chain treats the joint as
     /// independent (one value per chain joint); the field is informational.
     pub mimic: Option<String>,

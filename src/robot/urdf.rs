@@ -312,6 +312,7 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, origin: &str, opts: &ModelOptions
             parent_link: j.parent.link.clone(),
             child_link: j.child.link.clone(),
             axis: [axis.x, axis.y, axis.z],
+            origin: o,
             mimic: j.mimic.as_ref().map(|m| m.joint.clone()),
             perm: SignedPerm::detect(&prev_from_joint.rot),
             prev_from_joint,

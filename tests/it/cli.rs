@@ -420,3 +420,63 @@ fn demo_scene_and_validate() {
     ]);
     assert_eq!(code, 2, "{err}");
 }
+
+#[cfg(feature = "rerun")]
+#[test]
+fn demo_writes_a_session_that_replays() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_physv2a"))
+        .arg("demo")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rrd = dir.path().join("sessions/demo.rrd");
+    let session = dir.path().join("sessions/demo.session.json");
+    assert!(rrd.is_file() && session.is_file());
+    let replayed = dir.path().join("replay.rrd");
+    let t1 = dir.path().join("t1.json");
+    let t2 = dir.path().join("t2.json");
+    for (rec, tr) in [(&replayed, &t1), (&dir.path().join("replay2.rrd"), &t2)] {
+        let o = Command::new(env!("CARGO_BIN_EXE_physv2a"))
+            .args([
+                "replay",
+                session.to_str().unwrap(),
+                "--record",
+                rec.to_str().unwrap(),
+                "--trace",
+                tr.to_str().unwrap(),
+                "--json",
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let strip = |p: &std::path::Path| {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+        v["timings_ms"] = serde_json::json!({});
+        v
+    };
+    assert_eq!(strip(&t1), strip(&t2));
+    assert!(replayed.is_file());
+    // --connect to nothing fails fast with a message, and the file is still written.
+    let o = Command::new(env!("CARGO_BIN_EXE_physv2a"))
+        .args([
+            "run",
+            &asset("scenes/demo.json"),
+            "--record",
+            dir.path().join("c.rrd").to_str().unwrap(),
+            "--connect",
+            "rerun+http://127.0.0.1:1/proxy",
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no viewer answers"));
+    assert!(dir.path().join("c.rrd").is_file());
+}

@@ -15,6 +15,8 @@ mod cli;
 mod kinematics;
 mod plan;
 mod qgmm;
+#[cfg(feature = "rerun")]
+mod record;
 mod reference;
 mod scene;
 mod urdf_errors;

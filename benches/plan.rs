@@ -1,0 +1,61 @@
+//! Gate + score benchmark: M2, first-failure mode, default settings, on the shipped 50-candidate,
+//! 100-frame RM75 scenes (the workspace shell is a robot property computed once, outside the
+//! timed run). Prints the per-stage breakdown (CPU ms summed over candidates, median of 30 runs).
+//!
+//! Run: `cargo bench --bench plan`
+
+#![allow(clippy::print_stdout, clippy::unwrap_used, missing_docs)]
+
+use std::collections::BTreeMap;
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use physv2a::plan::{self, Method, Planner, Settings};
+use physv2a::scene::Scene;
+
+fn bench(c: &mut Criterion) {
+    let settings = Settings::default();
+    let mut g = c.benchmark_group("gate+score (M2, 50 candidates × 100 frames, RM75)");
+    g.sample_size(30);
+    for name in ["demo", "book", "bowl", "peg", "tray"] {
+        let path = format!("{}/assets/scenes/{name}.json", env!("CARGO_MANIFEST_DIR"));
+        let scene = Scene::load(std::path::Path::new(&path)).unwrap();
+        let model = scene.robot_model(std::path::Path::new("."), &path).unwrap();
+        let (file, gmm) = plan::load_qgmm(&model, &settings).unwrap();
+        let shell = plan::Shell::sample(&model, settings.workspace.reach_samples, settings.seed);
+        let planner = Planner {
+            model: &model,
+            gmm: &gmm,
+            model_threshold: file.threshold,
+            settings: &settings,
+            shell,
+        };
+        let mut per_stage: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+        for _ in 0..30 {
+            let t = planner.run(&scene, Method::M2).unwrap();
+            for (k, v) in t.timings_ms {
+                per_stage.entry(k).or_default().push(v);
+            }
+        }
+        let med = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let parts: Vec<String> = per_stage
+            .iter_mut()
+            .map(|(k, v)| format!("{k} {:.2}", med(v)))
+            .collect();
+        println!("{name}: median per-stage ms: {}", parts.join(", "));
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(planner.run(&scene, Method::M2).unwrap()));
+        });
+    }
+    g.finish();
+}
+
+criterion_group! {
+    name = plan_bench;
+    config = Criterion::default().warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(3));
+    targets = bench
+}
+criterion_main!(plan_bench);

@@ -1,0 +1,35 @@
+//! The default layout sent with every recording.
+
+use rerun::blueprint::components::PanelState;
+use rerun::blueprint::{
+    BarChartView, Blueprint, BlueprintPanel, ContainerLike, Horizontal, Spatial2DView,
+    Spatial3DView, Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
+};
+
+use crate::plan::Trace;
+
+/// 3D world on the left; singularity map, funnel, time series and the reasons on the right.
+pub fn default_blueprint(t: &Trace) -> Blueprint {
+    let world = Spatial3DView::new("World: candidates, robot, ellipsoids").with_origin("/world");
+    let map = Spatial2DView::new("Singularity map: σ_min(J_s) → vs log10 κ ↓")
+        .with_origin("/singularity_map");
+    let funnel = BarChartView::new("Gate funnel").with_origin("/gate/funnel");
+    let series = TimeSeriesView::new("Selected trajectory").with_origin("/selected/series");
+    let reasons = TextDocumentView::new("Reasons").with_origin("/gate/reasons");
+    let log = TextLogView::new("Rejections").with_origin("/gate/log");
+    let diagnosis = TextDocumentView::new("Diagnosis").with_origin("/diagnosis");
+    let text: Vec<ContainerLike> = if t.diagnosis.is_some() {
+        vec![diagnosis.into(), reasons.into(), log.into()]
+    } else {
+        vec![reasons.into(), log.into(), diagnosis.into()]
+    };
+    let right = Vertical::new([
+        Horizontal::new([map.into(), funnel.into()]).into(),
+        series.into(),
+        Tabs::new(text).into(),
+    ])
+    .with_row_shares([1.0, 0.8, 1.2]);
+    Blueprint::new(Horizontal::new([world.into(), right.into()]).with_column_shares([1.4, 1.0]))
+        .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
+        .with_time_panel(TimePanel::new().with_timeline("frame"))
+}

@@ -1,0 +1,109 @@
+//! `plan::Trace` → a Rerun recording. The recorder only renders what the trace holds; it never
+//! recomputes planning logic.
+//!
+//! Entity paths (stable; scripts may rely on them):
+//!
+//! | path | archetype | what |
+//! | --- | --- | --- |
+//! | `/world` | ViewCoordinates | right-handed, z up; the robot base frame |
+//! | `/world/table` | Boxes3D | the table plane |
+//! | `/world/target` | Points3D + LineStrips3D | the task target pose (axes) |
+//! | `/world/object/path` | LineStrips3D | the object trajectory |
+//! | `/world/object/pose` | Points3D on `frame` | the object at each frame |
+//! | `/world/before/tcp/<id>` | LineStrips3D | candidate `<id>`'s TCP trajectory, coloured by verdict |
+//! | `/world/before/failures` | Points3D | the waypoint where each rejected candidate failed |
+//! | `/world/before/grasps` | LineStrips3D | gripper glyphs of every grasp at frame 0 |
+//! | `/world/selected/tcp` | Points3D on `frame` | the selected TCP |
+//! | `/world/selected/ellipsoid` | Ellipsoids3D on `frame` | translational manipulability ellipsoid |
+//! | `/world/robot/…` | URDF import | the robot; joints animated by `/transforms` on `frame` |
+//! | `/gate/funnel` | BarChart | candidates remaining after each stage |
+//! | `/gate/reasons` | TextDocument | the per-candidate table of reasons |
+//! | `/gate/log` | TextLog on `frame` | one line per rejection, at its failing frame |
+//! | `/gate/timings/<stage>` | Scalars on `rerun` | stage timings (ms) |
+//! | `/singularity_map/…` | Points2D, LineStrips2D | worst σ_min(J_s) vs log10 κ per candidate |
+//! | `/selected/series/…` | Scalars on `frame` | σ_min, log10 κ, joint-limit margin, joint angles |
+//! | `/diagnosis` | TextDocument | the whole-scene diagnosis, when it fired |
+//!
+//! Later slices add `/world/after/…` (refined trajectory) beside `/world/before/…`.
+
+mod blueprint;
+mod gate;
+mod world;
+
+use std::path::Path;
+
+use crate::plan::Trace;
+use crate::robot::RobotSpec;
+use crate::{Error, Result};
+
+pub use blueprint::default_blueprint;
+
+/// Display scale of the manipulability ellipsoid (metres shown per m/rad of half-axis).
+pub const ELLIPSOID_DISPLAY_SCALE: f64 = 0.1;
+
+/// Application id of every recording.
+pub const APP_ID: &str = "physv2a";
+
+fn rr_err(e: impl std::fmt::Display) -> Error {
+    Error::invalid("rerun", "recording", e.to_string())
+}
+
+/// Logs the whole trace into `rec`.
+pub fn record(
+    rec: &rerun::RecordingStream,
+    trace: &Trace,
+    robot: Option<&RobotSpec>,
+) -> Result<()> {
+    world::log_world(rec, trace, robot).map_err(rr_err)?;
+    gate::log_gate(rec, trace).map_err(rr_err)?;
+    Ok(())
+}
+
+pub use crate::io::stable_id as recording_id_for;
+
+/// Builds a stream with the default blueprint, a deterministic recording id and log time off.
+pub fn builder(trace: &Trace, recording_id: &str) -> rerun::RecordingStreamBuilder {
+    rerun::RecordingStreamBuilder::new(APP_ID)
+        .recording_id(recording_id.to_owned())
+        .recording_name(trace.scene_id.clone())
+        .with_blueprint(default_blueprint(trace))
+}
+
+/// Writes the recording of `trace` to `path` atomically (temp file beside it, then rename).
+pub fn save_rrd(
+    trace: &Trace,
+    robot: Option<&RobotSpec>,
+    path: &Path,
+    recording_id: &str,
+) -> Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir).map_err(|source| Error::Io {
+        action: "writing",
+        path: dir.clone(),
+        source,
+    })?;
+    let name = path
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out.rrd".into());
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let result = (|| -> Result<()> {
+        let rec = builder(trace, recording_id).save(&tmp).map_err(rr_err)?;
+        rec.set_log_time_enabled(false);
+        record(&rec, trace, robot)?;
+        rec.flush_blocking().map_err(rr_err)?;
+        drop(rec);
+        std::fs::rename(&tmp, path).map_err(|source| Error::Io {
+            action: "writing",
+            path: path.to_path_buf(),
+            source,
+        })
+    })();
+    if result.is_err() {
+        let _ignored = std::fs::remove_file(&tmp);
+    }
+    result
+}

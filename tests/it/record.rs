@@ -1,0 +1,154 @@
+//! Decodes saved `.rrd` files and checks, per entity path, the archetype and row counts the
+//! trace implies.
+
+use std::collections::BTreeMap;
+
+use physv2a::plan::{Method, Settings, Verdict};
+use physv2a::robot::Robot;
+use physv2a::scene::Scene;
+
+#[derive(Debug, Default, Clone, PartialEq)]
+struct EntityStats {
+    rows: usize,
+    instances: usize,
+    archetypes: std::collections::BTreeSet<String>,
+}
+
+fn decode(path: &std::path::Path) -> BTreeMap<String, EntityStats> {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::external::re_log_types::LogMsg;
+    let f = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    let mut out: BTreeMap<String, EntityStats> = BTreeMap::new();
+    for msg in DecoderApp::decode_eager(f).unwrap() {
+        if let LogMsg::ArrowMsg(store, m) = msg.unwrap() {
+            if !store.is_recording() {
+                continue;
+            }
+            let c = rerun::log::Chunk::from_arrow_msg(&m).unwrap();
+            let e = out.entry(c.entity_path().to_string()).or_default();
+            e.rows += c.num_rows();
+            for d in c.component_descriptors() {
+                if let Some(a) = &d.archetype {
+                    e.archetypes.insert(a.short_name().to_owned());
+                }
+            }
+            let _ = &mut e.instances;
+        }
+    }
+    out
+}
+
+fn demo_trace() -> (Scene, physv2a::plan::Trace) {
+    let path = format!("{}/assets/scenes/demo.json", env!("CARGO_MANIFEST_DIR"));
+    let scene = Scene::load(std::path::Path::new(&path)).unwrap();
+    let t = crate::plan::plan_with(&scene, &Settings::default(), Method::M2);
+    (scene, t)
+}
+
+#[test]
+fn demo_recording_holds_every_item_of_the_trace() {
+    let (_, t) = demo_trace();
+    let spec = Robot::resolve(&t.robot.origin).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("demo.rrd");
+    physv2a::record::save_rrd(
+        &t,
+        Some(&spec),
+        &p,
+        &physv2a::record::recording_id_for("test"),
+    )
+    .unwrap();
+    let stats = decode(&p);
+    let has = |path: &str, arch: &str| {
+        let e = stats.get(path).unwrap_or_else(|| {
+            panic!(
+                "missing {path}; have {:?}",
+                stats.keys().collect::<Vec<_>>()
+            )
+        });
+        assert!(
+            e.archetypes.iter().any(|a| a == arch),
+            "{path}: {:?}",
+            e.archetypes
+        );
+        e.rows
+    };
+    let n = t.times.len();
+    for c in &t.candidates {
+        assert_eq!(
+            has(&format!("/world/before/tcp/{}", c.id), "LineStrips3D"),
+            1
+        );
+    }
+    let rejected = t.candidates.iter().filter(|c| !c.verdict.passed()).count();
+    assert_eq!(has("/gate/log", "TextLog"), rejected);
+    assert!(
+        t.candidates
+            .iter()
+            .any(|c| matches!(c.verdict, Verdict::Rejected { .. }))
+    );
+    has("/world/before/failures", "Points3D");
+    has("/world/before/grasps", "LineStrips3D");
+    assert_eq!(has("/world/object/pose", "Points3D"), n);
+    assert_eq!(has("/world/selected/tcp", "Points3D"), n);
+    assert_eq!(has("/world/selected/ellipsoid", "Ellipsoids3D"), n);
+    assert_eq!(has("/gate/funnel", "BarChart"), 1);
+    assert_eq!(has("/gate/reasons", "TextDocument"), 1);
+    has("/singularity_map/candidates", "Points2D");
+    has("/singularity_map/thresholds", "LineStrips2D");
+    has("/world/table", "Boxes3D");
+    has("/diagnosis", "TextDocument");
+    assert_eq!(has("/selected/series/sigma_min", "Scalars"), n + 1);
+    for j in &t.robot.joint_names {
+        assert_eq!(has(&format!("/transforms/{j}"), "Transform3D"), n);
+        assert_eq!(
+            has(&format!("/selected/series/joints/{j}"), "Scalars"),
+            n + 1
+        );
+    }
+    // The robot geometry came through the URDF importer.
+    assert!(
+        stats.keys().any(|k| k.starts_with("/world/robot/")),
+        "{:?}",
+        stats.keys().collect::<Vec<_>>()
+    );
+    for k in t.timings_ms.keys() {
+        has(&format!("/gate/timings/{k}"), "Scalars");
+    }
+    let size = std::fs::metadata(&p).unwrap().len();
+    assert!(size < 10 * 1024 * 1024, "{size} bytes");
+}
+
+#[test]
+fn replay_gives_the_same_recording_content() {
+    let (_, t1) = demo_trace();
+    let (_, t2) = demo_trace();
+    assert_eq!(
+        serde_json::to_string(&t1.without_timings()).unwrap(),
+        serde_json::to_string(&t2.without_timings()).unwrap()
+    );
+    let spec = Robot::resolve("rm75").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.rrd"), dir.path().join("b.rrd"));
+    let id = physv2a::record::recording_id_for("session");
+    physv2a::record::save_rrd(&t1.without_timings(), Some(&spec), &a, &id).unwrap();
+    physv2a::record::save_rrd(&t2.without_timings(), Some(&spec), &b, &id).unwrap();
+    assert_eq!(decode(&a), decode(&b));
+}
+
+#[test]
+fn a_scene_without_selection_still_records() {
+    let (scene, _) = demo_trace();
+    let st = Settings {
+        kappa_safe: 1.0001,
+        ..Settings::default()
+    };
+    let t = crate::plan::plan_with(&scene, &st, Method::M2);
+    assert!(t.selected.is_none());
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("none.rrd");
+    physv2a::record::save_rrd(&t, None, &p, "x").unwrap();
+    let stats = decode(&p);
+    assert!(stats.contains_key("/gate/reasons"));
+    assert!(!stats.contains_key("/world/selected/ellipsoid"));
+}
