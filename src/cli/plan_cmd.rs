@@ -277,7 +277,12 @@ pub(crate) fn run(a: &RunArgs) -> Result<()> {
     }
     #[cfg(feature = "rerun")]
     if a.record.is_some() || a.viewer.serve || a.viewer.connect.is_some() || a.viewer.spawn {
-        let session = super::record_cmd::Session::new(&scene, &settings, a.method.into());
+        let session = super::record_cmd::Session::new(
+            &scene,
+            &settings,
+            a.method.into(),
+            trace.timings_ms.clone(),
+        );
         super::record_cmd::emit(
             &trace,
             a.record.as_deref(),
@@ -395,7 +400,8 @@ pub(crate) fn demo(viewer: &super::record_cmd::ViewerArgs) -> Result<()> {
         Method::M2,
     )?;
     print_human(&trace);
-    let session = super::record_cmd::Session::new(&scene, &settings, Method::M2);
+    let session =
+        super::record_cmd::Session::new(&scene, &settings, Method::M2, trace.timings_ms.clone());
     let dir = Path::new("sessions");
     super::record_cmd::save_session(&dir.join("demo.session.json"), &session)?;
     #[cfg(feature = "rerun")]
@@ -428,7 +434,14 @@ pub(crate) fn replay(
         physv2a::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
     }
     #[cfg(feature = "rerun")]
-    super::record_cmd::emit(&trace, record, &session.recording_id(), viewer)?;
+    {
+        // Record the original run's timings so the replayed .rrd equals the original.
+        let mut recorded = trace.clone();
+        if !session.timings_ms.is_empty() {
+            recorded.timings_ms = session.timings_ms.clone();
+        }
+        super::record_cmd::emit(&recorded, record, &session.recording_id(), viewer)?;
+    }
     #[cfg(not(feature = "rerun"))]
     {
         let _ = viewer;

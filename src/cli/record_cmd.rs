@@ -58,10 +58,19 @@ pub(crate) struct Session {
     pub(crate) seed: u64,
     /// Method.
     pub(crate) method: Method,
+    /// Stage timings of the original run (ms). A replay records these, not its own, so that its
+    /// `.rrd` equals the original under `rerun rrd compare`; it prints its own.
+    #[serde(default)]
+    pub(crate) timings_ms: std::collections::BTreeMap<String, f64>,
 }
 
 impl Session {
-    pub(crate) fn new(scene: &Scene, settings: &Settings, method: Method) -> Self {
+    pub(crate) fn new(
+        scene: &Scene,
+        settings: &Settings,
+        method: Method,
+        timings_ms: std::collections::BTreeMap<String, f64>,
+    ) -> Self {
         Self {
             schema_version: 1,
             program_version: env!("CARGO_PKG_VERSION").into(),
@@ -70,13 +79,16 @@ impl Session {
             settings: settings.clone(),
             seed: settings.seed,
             method,
+            timings_ms,
         }
     }
 
-    /// The recording id: derived from the session's content.
+    /// The recording id: derived from the session's content (timings excluded).
     #[cfg_attr(not(feature = "rerun"), allow(dead_code))]
     pub(crate) fn recording_id(&self) -> String {
-        let text = serde_json::to_string(self).unwrap_or_default();
+        let mut s = self.clone();
+        s.timings_ms.clear();
+        let text = serde_json::to_string(&s).unwrap_or_default();
         physv2a::io::stable_id(&text)
     }
 }

@@ -141,7 +141,8 @@ pub(crate) fn log_gate(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStre
                 with_map
                     .iter()
                     .map(|(c, s, k)| format!("#{} σ={s:.3} κ={k:.0}", c.id)),
-            ),
+            )
+            .with_show_labels(false),
         )?;
     }
     let sx = (t.settings.sigma_min_safe * SIGMA_X_SCALE) as f32;
@@ -175,7 +176,7 @@ pub(crate) fn log_gate(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStre
         .with_radii([0.001])
         .with_labels([
             format!("σ_min(J_s) → (×{SIGMA_X_SCALE})"),
-            "log10 κ(J_s) ↓".into(),
+            "log10 κ(J_s) ↑".into(),
             "0".into(),
             "σ = 1".into(),
             "κ = 1000".into(),

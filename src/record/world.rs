@@ -111,7 +111,8 @@ pub(crate) fn log_world(
             &LineStrips3D::new([strip])
                 .with_colors([verdict_color(stage)])
                 .with_radii([if selected { 0.004 } else { 0.0015 }])
-                .with_labels([label]),
+                .with_labels([label])
+                .with_show_labels(selected),
         )?;
     }
     let fails: Vec<_> = t
@@ -142,7 +143,8 @@ pub(crate) fn log_world(
                 fails.iter().map(|(c, s, v, th, f)| {
                     format!("#{} {s} at frame {f}: {v:.3} vs {th:.3}", c.id)
                 }),
-            ),
+            )
+            .with_show_labels(false),
         )?;
     }
     // Gripper glyphs at frame 0: a U of fingers along +y (closing) opening towards +z (approach).
@@ -211,8 +213,14 @@ pub(crate) fn log_world(
                         .map(|e| Quaternion::from_xyzw(e.quaternion_xyzw.map(|v| v as f32))),
                 )
                 .with_colors(vec![Color::from_unmultiplied_rgba(90, 170, 255, 110); n])
-                .with_labels(vec![label; n])
                 .columns_of_unit_batches()?,
+            )?;
+            // The label (with the display scale) is static: shown on hover, not drawn per frame.
+            rec.log_static(
+                "world/selected/ellipsoid",
+                &Ellipsoids3D::update_fields()
+                    .with_labels([label])
+                    .with_show_labels(false),
             )?;
         }
         if let (Some(spec), Some(joints)) = (robot, &c.joints) {

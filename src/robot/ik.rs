@@ -43,7 +43,7 @@ impl Default for IkOptions {
             tol_pos_m: 1e-5,
             tol_rot_rad: 1e-4,
             max_iters: 60,
-            restarts: 50,
+            restarts: 200,
             seed: 0,
             l0_m: super::L0_DEFAULT,
             damping: 1e-6,
