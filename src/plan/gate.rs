@@ -91,8 +91,9 @@ impl StageClock {
     }
 }
 
-fn pass(
+fn stage_result(
     stage: StageId,
+    passed: bool,
     value: f64,
     threshold: f64,
     frame: Option<usize>,
@@ -100,12 +101,22 @@ fn pass(
 ) -> StageResult {
     StageResult {
         stage,
-        passed: true,
+        passed,
         value,
         threshold,
         frame,
         quantity: quantity.into(),
     }
+}
+
+fn pass(
+    stage: StageId,
+    value: f64,
+    threshold: f64,
+    frame: Option<usize>,
+    quantity: &str,
+) -> StageResult {
+    stage_result(stage, true, value, threshold, frame, quantity)
 }
 
 fn fail(
@@ -115,14 +126,7 @@ fn fail(
     frame: Option<usize>,
     quantity: &str,
 ) -> StageResult {
-    StageResult {
-        stage,
-        passed: false,
-        value,
-        threshold,
-        frame,
-        quantity: quantity.into(),
-    }
+    stage_result(stage, false, value, threshold, frame, quantity)
 }
 
 /// Workspace stage over the TCP trajectory.

@@ -91,7 +91,8 @@ fn demo_recording_holds_every_item_of_the_trace() {
     has("/world/before/grasps", "LineStrips3D");
     assert_eq!(has("/world/object/pose", "Points3D"), n);
     assert_eq!(has("/world/selected/tcp", "Points3D"), n);
-    assert_eq!(has("/world/selected/ellipsoid", "Ellipsoids3D"), n);
+    // One row per frame plus the static label.
+    assert_eq!(has("/world/selected/ellipsoid", "Ellipsoids3D"), n + 1);
     assert_eq!(has("/gate/funnel", "BarChart"), 1);
     assert_eq!(has("/gate/reasons", "TextDocument"), 1);
     has("/singularity_map/candidates", "Points2D");
