@@ -11,7 +11,7 @@ use rand::SeedableRng as _;
 use serde::{Deserialize, Serialize};
 
 use super::data::Data;
-use super::kinematics::jacobian;
+use super::kinematics::{fk, jacobian_columns};
 use super::model::Model;
 use crate::math::{Pose, Vec6, so3};
 
@@ -31,8 +31,10 @@ pub struct IkOptions {
     pub seed: u64,
     /// Length (m) that scales position errors against rotation errors (the paper's `l0`).
     pub l0_m: f64,
-    /// Constant part of the damping λ (added to `½‖e‖²`).
+    /// Constant part of the damping λ.
     pub damping: f64,
+    /// Error-dependent part: λ = `damping + damping_gain · ½‖e‖²` (scaled errors).
+    pub damping_gain: f64,
     /// An attempt is abandoned when its error has not halved in this many iterations.
     pub stall_iters: usize,
 }
@@ -47,6 +49,7 @@ impl Default for IkOptions {
             seed: 0,
             l0_m: super::L0_DEFAULT,
             damping: 1e-6,
+            damping_gain: 1.0,
             stall_iters: 12,
         }
     }
@@ -85,43 +88,51 @@ fn residual(target: &Pose, cur: &Pose, l0: f64) -> (Vec6, f64, f64) {
     (e, ep.norm(), er.norm())
 }
 
-/// Solves `A x = b` in place for SPD `A` given by its lower triangle (Cholesky). Returns false
-/// when `A` is not positive definite.
+/// Solves `A x = b` in place for SPD `A` given by its lower triangle, by an LDLᵀ factorisation
+/// (no square roots; one reciprocal per pivot). Returns false when `A` is not positive definite.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
-fn cholesky_solve6(a: &mut [[f64; 6]; 6], b: &mut [f64; 6]) -> bool {
+fn ldlt_solve6(a: &mut [[f64; 6]; 6], b: &mut [f64; 6]) -> bool {
+    let mut inv_d = [0.0; 6];
     for j in 0..6 {
+        // a[j][k] for k < j holds L[j][k] · D[k] until row j is finished.
         let mut d = a[j][j];
         for k in 0..j {
-            d -= a[j][k] * a[j][k];
+            let l = a[j][k] * inv_d[k];
+            d -= l * a[j][k];
+            a[j][k] = l;
         }
         if d.is_nan() || d <= 0.0 {
             return false;
         }
-        let d = d.sqrt();
-        a[j][j] = d;
-        let inv = 1.0 / d;
+        inv_d[j] = 1.0 / d;
         for i in j + 1..6 {
             let mut s = a[i][j];
             for k in 0..j {
                 s -= a[i][k] * a[j][k];
             }
-            a[i][j] = s * inv;
+            a[i][j] = s;
         }
     }
+    // a now holds L (unit lower, below the diagonal) after the loop above for rows < 6; the
+    // entries a[i][j] (i > j) written in the inner loop are (L D)[i][j] and were turned into
+    // L[i][j] when row i was processed.
     for i in 0..6 {
         let mut s = b[i];
         for k in 0..i {
             s -= a[i][k] * b[k];
         }
-        b[i] = s / a[i][i];
+        b[i] = s;
+    }
+    for i in 0..6 {
+        b[i] *= inv_d[i];
     }
     for i in (0..6).rev() {
         let mut s = b[i];
         for k in i + 1..6 {
             s -= a[k][i] * b[k];
         }
-        b[i] = s / a[i][i];
+        b[i] = s;
     }
     true
 }
@@ -142,7 +153,7 @@ fn attempt(
     let mut iters = 0;
     loop {
         let q = std::mem::take(&mut data.q);
-        jacobian(model, data, &q);
+        fk(model, data, &q);
         data.q = q;
         let (e, pe, re) = residual(target, &data.tcp, l0);
         let cost = e.norm_squared();
@@ -160,8 +171,9 @@ fn attempt(
             }
             checkpoint = cost;
         }
+        jacobian_columns(model, data);
         // A = J_s J_sᵀ + λ I (lower triangle), λ = damping + ½‖e‖²; solve A y = e.
-        let lambda = o.damping + 0.5 * cost;
+        let lambda = o.damping + o.damping_gain * 0.5 * cost;
         let mut a = [[0.0_f64; 6]; 6];
         for col in &data.jac {
             let c = [
@@ -182,7 +194,7 @@ fn attempt(
             row[r] += lambda;
         }
         let mut y = [e[0], e[1], e[2], e[3], e[4], e[5]];
-        if !cholesky_solve6(&mut a, &mut y) {
+        if !ldlt_solve6(&mut a, &mut y) {
             break;
         }
         let mut step2 = 0.0;
@@ -264,4 +276,40 @@ pub fn solve(
     let mut q = vec![0.0; model.dof()];
     let report = solve_into(model, data, target, seed_q, opts, &mut q);
     IkSolution { q, report }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ldlt_solve6;
+
+    #[test]
+    fn ldlt_solves_spd_systems() {
+        let mut s = 7u64;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        for _ in 0..50 {
+            let g = nalgebra::SMatrix::<f64, 6, 7>::from_fn(|_, _| rnd());
+            let m = g * g.transpose() + nalgebra::Matrix6::identity() * 1e-3;
+            let x = nalgebra::Vector6::from_fn(|_, _| rnd());
+            let rhs = m * x;
+            let mut a = [[0.0; 6]; 6];
+            for r in 0..6 {
+                for c in 0..=r {
+                    a[r][c] = m[(r, c)];
+                }
+            }
+            let mut b = [rhs[0], rhs[1], rhs[2], rhs[3], rhs[4], rhs[5]];
+            assert!(ldlt_solve6(&mut a, &mut b));
+            for i in 0..6 {
+                assert!((b[i] - x[i]).abs() < 1e-9, "{b:?} vs {x}");
+            }
+        }
+        let mut a = [[0.0; 6]; 6];
+        let mut b = [1.0; 6];
+        assert!(!ldlt_solve6(&mut a, &mut b));
+    }
 }

@@ -98,6 +98,12 @@ pub fn fk<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d Pose {
 #[inline]
 pub fn jacobian(model: &Model, data: &mut Data, q: &[f64]) {
     fk(model, data, q);
+    jacobian_columns(model, data);
+}
+
+/// The Jacobian columns from the frames of the last [`fk`] call (no FK).
+#[inline]
+pub(crate) fn jacobian_columns(model: &Model, data: &mut Data) {
     let p = data.tcp.pos;
     for ((col, frame), joint) in data.jac.iter_mut().zip(&data.frames).zip(&model.joints) {
         let z = Vec3::new(frame.rot[(0, 2)], frame.rot[(1, 2)], frame.rot[(2, 2)]);

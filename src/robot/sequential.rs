@@ -9,6 +9,10 @@ use super::ik::{IkOptions, solve_into};
 use super::model::Model;
 use crate::math::Pose;
 
+/// Damping gain of warm-started waypoints: the seed is close, so the step can be nearer
+/// Gauss–Newton than a cold solve's (fewer iterations per waypoint).
+const GAIN: f64 = 0.1;
+
 /// Sequential-IK settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -31,6 +35,7 @@ impl Default for SeqOptions {
             ik: IkOptions {
                 max_iters: 30,
                 restarts: 0,
+                damping_gain: GAIN,
                 ..IkOptions::default()
             },
             endpoint_pos_m: 0.020,
