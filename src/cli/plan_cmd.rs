@@ -55,6 +55,86 @@ pub(crate) struct RunArgs {
     /// Live viewer options.
     #[command(flatten)]
     pub(crate) viewer: super::record_cmd::ViewerArgs,
+    /// Export the selected joint trajectory (needs --out): ROS 2 JointTrajectory (JSON, or YAML
+    /// when FILE ends in .yaml/.yml), CSV + JSON sidecar, or RealMan movej_canfd JSON lines.
+    #[arg(long, value_enum, requires = "out")]
+    pub(crate) export: Option<ExportArg>,
+    /// Output file of --export.
+    #[arg(long)]
+    pub(crate) out: Option<PathBuf>,
+    /// RealMan export: send period in ms (high-follow needs ≤ 10).
+    #[arg(long, default_value_t = 10.0)]
+    pub(crate) period_ms: f64,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub(crate) enum ExportArg {
+    Ros2,
+    Csv,
+    Realman,
+}
+
+fn export(
+    trace: &Trace,
+    model: &physv2a::robot::Model,
+    kind: ExportArg,
+    out: &Path,
+    period_ms: f64,
+) -> Result<()> {
+    let Some(c) = trace.selected_candidate() else {
+        anyhow::bail!(
+            "--export: nothing to export: no candidate was selected ({})",
+            trace.selection_rule
+        );
+    };
+    let Some(joints) = &c.joints else {
+        anyhow::bail!(
+            "--export: the selected candidate #{} has no joint trajectory",
+            c.id
+        );
+    };
+    let n = joints.len();
+    let traj = physv2a::export::JointTrajectory {
+        joint_names: &trace.robot.joint_names,
+        times: &trace.times[..n],
+        positions: joints,
+        limits: model.joints.iter().map(|j| (j.lower, j.upper)).collect(),
+        prismatic: model
+            .joints
+            .iter()
+            .map(|j| j.kind == physv2a::robot::JointKind::Prismatic)
+            .collect(),
+    };
+    let name = out.display().to_string();
+    match kind {
+        ExportArg::Ros2 => {
+            let msg = physv2a::export::write_ros2(&traj)?;
+            let yaml = name.ends_with(".yaml") || name.ends_with(".yml");
+            let text = if yaml {
+                msg.to_yaml()
+            } else {
+                serde_json::to_string_pretty(&msg)?
+            };
+            physv2a::io::write_atomic(out, text.as_bytes())?;
+        }
+        ExportArg::Csv => {
+            let prov = serde_json::json!({"scene": trace.scene_id, "candidate": c.id, "source_id": c.source_id, "robot": trace.robot.origin, "tip": trace.robot.tip, "base_frame": model.root_link, "method": trace.method.as_str()});
+            let (csv, sidecar) = physv2a::export::write_csv(&traj, &prov)?;
+            let side = out.with_extension("json");
+            physv2a::io::write_atomic(out, csv.as_bytes())?;
+            physv2a::io::write_atomic(&side, serde_json::to_string_pretty(&sidecar)?.as_bytes())?;
+        }
+        ExportArg::Realman => {
+            let o = physv2a::export::RealmanOptions {
+                period_s: period_ms * 1e-3,
+                ..Default::default()
+            };
+            let lines = physv2a::export::write_realman(&traj, &o)?;
+            physv2a::io::write_atomic(out, lines.as_bytes())?;
+        }
+    }
+    eprintln!("exported candidate #{} ({} waypoints) to {name}", c.id, n);
+    Ok(())
 }
 
 #[derive(Subcommand, Debug)]
@@ -274,6 +354,10 @@ pub(crate) fn run(a: &RunArgs) -> Result<()> {
     let trace = plan_scene(&scene, &src, &base, &settings, a.method.into())?;
     if let Some(p) = &a.trace {
         physv2a::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
+    }
+    if let (Some(kind), Some(out)) = (a.export, &a.out) {
+        let model = scene.robot_model(&base, &src)?;
+        export(&trace, &model, kind, out, a.period_ms)?;
     }
     #[cfg(feature = "rerun")]
     if a.record.is_some() || a.viewer.serve || a.viewer.connect.is_some() || a.viewer.spawn {

@@ -480,3 +480,72 @@ fn demo_writes_a_session_that_replays() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("no viewer answers"));
     assert!(dir.path().join("c.rrd").is_file());
 }
+
+#[test]
+fn run_exports_the_selected_trajectory() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("traj.json");
+    let (code, _, err) = run(&[
+        "run",
+        &asset("scenes/demo.json"),
+        "--export",
+        "ros2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let msg: physv2a::export::Ros2Trajectory =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let t = json(&[
+        "run",
+        &asset("scenes/demo.json"),
+        "--candidate",
+        "38",
+        "--json",
+    ]);
+    let joints: Vec<Vec<f64>> = serde_json::from_value(t["joints"].clone()).unwrap();
+    assert_eq!(msg.points.len(), joints.len());
+    assert_eq!(msg.points[10].positions, joints[10]);
+    let csv = dir.path().join("traj.csv");
+    assert_eq!(
+        run(&[
+            "run",
+            &asset("scenes/demo.json"),
+            "--export",
+            "csv",
+            "--out",
+            csv.to_str().unwrap()
+        ])
+        .0,
+        0
+    );
+    assert!(dir.path().join("traj.json").is_file());
+    let rm = dir.path().join("traj.jsonl");
+    assert_eq!(
+        run(&[
+            "run",
+            &asset("scenes/demo.json"),
+            "--export",
+            "realman",
+            "--out",
+            rm.to_str().unwrap()
+        ])
+        .0,
+        0
+    );
+    // No selection: nothing to export, a clear message, exit 1.
+    let s = dir.path().join("s.json");
+    std::fs::write(&s, r#"{"kappa_safe": 1.0001}"#).unwrap();
+    let (code, _, err) = run(&[
+        "run",
+        &asset("scenes/demo.json"),
+        "--settings",
+        s.to_str().unwrap(),
+        "--export",
+        "ros2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("nothing to export"), "{err}");
+}

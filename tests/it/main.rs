@@ -12,6 +12,7 @@
 )]
 
 mod cli;
+mod export;
 mod kinematics;
 mod plan;
 mod qgmm;

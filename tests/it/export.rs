@@ -1,0 +1,134 @@
+//! Exporters: ROS 2 JointTrajectory round trip, CSV + sidecar, RealMan checks, refusals naming
+//! the waypoint and joint.
+
+use physv2a::export::{self, JointTrajectory, RealmanOptions, Ros2Trajectory};
+
+fn names() -> Vec<String> {
+    (1..=7).map(|i| format!("joint_{i}")).collect()
+}
+
+fn smooth(n: usize, dt: f64) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let times = (0..n).map(|i| i as f64 * dt).collect();
+    let q = (0..n)
+        .map(|i| {
+            (0..7)
+                .map(|j| 0.1 * j as f64 + 0.2 * (i as f64 * 0.05).sin())
+                .collect()
+        })
+        .collect();
+    (times, q)
+}
+
+fn traj<'a>(names: &'a [String], times: &'a [f64], q: &'a [Vec<f64>]) -> JointTrajectory<'a> {
+    JointTrajectory {
+        joint_names: names,
+        times,
+        positions: q,
+        limits: vec![(-3.0, 3.0); 7],
+        prismatic: vec![false; 7],
+    }
+}
+
+#[test]
+fn ros2_round_trip_keeps_the_joint_values() {
+    let n = names();
+    let (t, q) = smooth(50, 0.08);
+    let msg = export::write_ros2(&traj(&n, &t, &q)).unwrap();
+    let text = serde_json::to_string(&msg).unwrap();
+    let back: Ros2Trajectory = serde_json::from_str(&text).unwrap();
+    assert_eq!(back.joint_names, n);
+    for (p, qi) in back.points.iter().zip(&q) {
+        assert_eq!(&p.positions, qi);
+    }
+    for w in back.points.windows(2) {
+        assert!(w[1].time_from_start.secs() > w[0].time_from_start.secs());
+    }
+    assert!(
+        back.points
+            .last()
+            .unwrap()
+            .velocities
+            .iter()
+            .all(|v| *v == 0.0)
+    );
+    assert!((back.points[49].time_from_start.secs() - 49.0 * 0.08).abs() < 1e-9);
+    let yaml = msg.to_yaml();
+    assert!(yaml.starts_with("header:\n  stamp:\n    sec: 0\n"));
+    assert_eq!(yaml.matches("time_from_start:").count(), 50);
+}
+
+#[test]
+fn exporters_refuse_bad_trajectories_naming_waypoint_and_joint() {
+    let n = names();
+    let (t, mut q) = smooth(20, 0.08);
+    q[7][3] = 3.5;
+    let e = export::write_ros2(&traj(&n, &t, &q))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("points[7].joint_4") && e.contains("limits"),
+        "{e}"
+    );
+    let (mut t, q) = smooth(20, 0.08);
+    t[5] = t[4];
+    let e = export::write_csv(&traj(&n, &t, &q), &serde_json::Value::Null)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("points[5].time"), "{e}");
+    // RealMan: a jump of 20° in 10 ms breaks both limits; the first broken one is named.
+    let (t, mut q) = smooth(20, 0.08);
+    for row in q.iter_mut().skip(10) {
+        row[2] += 20f64.to_radians();
+    }
+    let e = export::write_realman(&traj(&n, &t, &q), &RealmanOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("joint_3") && e.contains("frame"), "{e}");
+    let (t, q) = smooth(20, 0.08);
+    let e = export::write_realman(
+        &traj(&n, &t, &q),
+        &RealmanOptions {
+            period_s: 0.02,
+            ..Default::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("10 ms"), "{e}");
+}
+
+#[test]
+fn realman_lines_are_fixed_period_integer_millidegrees() {
+    let n = names();
+    let (t, q) = smooth(21, 0.05);
+    let text = export::write_realman(&traj(&n, &t, &q), &RealmanOptions::default()).unwrap();
+    let lines: Vec<&str> = text.split("\r\n").filter(|l| !l.is_empty()).collect();
+    assert_eq!(lines.len(), 101, "1 s at 10 ms");
+    let first: serde_json::Value = serde_json::from_str(lines[0]).unwrap();
+    assert_eq!(first["command"], "movej_canfd");
+    let j: Vec<i64> = serde_json::from_value(first["joint"].clone()).unwrap();
+    for (k, v) in j.iter().enumerate() {
+        assert_eq!(*v, (q[0][k].to_degrees() * 1000.0).round() as i64);
+    }
+    let last: serde_json::Value = serde_json::from_str(lines[100]).unwrap();
+    let j: Vec<i64> = serde_json::from_value(last["joint"].clone()).unwrap();
+    assert_eq!(j[6], (q[20][6].to_degrees() * 1000.0).round() as i64);
+}
+
+#[test]
+fn csv_has_header_rows_and_sidecar() {
+    let n = names();
+    let (t, q) = smooth(10, 0.1);
+    let (csv, side) =
+        export::write_csv(&traj(&n, &t, &q), &serde_json::json!({"scene": "x"})).unwrap();
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(
+        rows[0],
+        "t_s,joint_1,joint_2,joint_3,joint_4,joint_5,joint_6,joint_7"
+    );
+    assert_eq!(rows.len(), 11);
+    let r3: Vec<f64> = rows[3].split(',').map(|x| x.parse().unwrap()).collect();
+    assert_eq!(&r3[1..], &q[2][..]);
+    assert!((side["period_s"].as_f64().unwrap() - 0.1).abs() < 1e-12);
+    assert_eq!(side["units"]["joints"][0], "rad");
+}
