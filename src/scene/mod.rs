@@ -4,6 +4,7 @@
 //! JSON path (e.g. `grasps[17].pose.quaternion_xyzw`) and the value.
 
 mod file;
+pub mod import;
 pub mod synth;
 
 pub use file::{

@@ -13,6 +13,7 @@
 
 mod cli;
 mod export;
+mod import;
 mod kinematics;
 mod plan;
 mod qgmm;

@@ -1,0 +1,61 @@
+//! Camera-to-base transform files: 16 whitespace-separated numbers (a row-major 4 × 4, as
+//! `np.savetxt` writes), or JSON / YAML `{translation: [x, y, z], rotation_xyzw: [x, y, z, w],
+//! parent: base, child: camera}` giving `base_from_camera`.
+
+use super::{bad, pose_from_rows};
+use crate::Result;
+use crate::math::{Pose, quat};
+
+/// Reads `base_from_camera`.
+pub fn load_extrinsics(path: &std::path::Path) -> Result<Pose> {
+    let src = path.display().to_string();
+    let text = crate::io::read_text(path)?;
+    let trimmed = text.trim_start();
+    if trimmed.starts_with('{') || trimmed.contains("translation") {
+        let docs = yaml_rust2::YamlLoader::load_from_str(&text)
+            .map_err(|e| bad(&src, "(document)", e.to_string()))?;
+        let d = docs
+            .first()
+            .ok_or_else(|| bad(&src, "(document)", "is empty"))?;
+        let num = |y: &yaml_rust2::Yaml| y.as_f64().or_else(|| y.as_i64().map(|i| i as f64));
+        let list = |key: &str, n: usize| -> Result<Vec<f64>> {
+            let v = d[key]
+                .as_vec()
+                .ok_or_else(|| bad(&src, key, "is missing or not a list"))?;
+            let out: Option<Vec<f64>> = v.iter().map(num).collect();
+            let out = out.ok_or_else(|| bad(&src, key, "holds a non-number"))?;
+            if out.len() != n || out.iter().any(|x| !x.is_finite()) {
+                return Err(bad(
+                    &src,
+                    key,
+                    format!("needs {n} finite numbers, got {out:?}"),
+                ));
+            }
+            Ok(out)
+        };
+        let t = list("translation", 3)?;
+        let q = list("rotation_xyzw", 4)?;
+        let q = [q[0], q[1], q[2], q[3]];
+        let n = quat::norm(q);
+        if (n - 1.0).abs() > 1e-3 {
+            return Err(bad(
+                &src,
+                "rotation_xyzw",
+                format!("{q:?} has norm {n:.6}, not 1"),
+            ));
+        }
+        return Ok(Pose::from_pos_quat([t[0], t[1], t[2]], q));
+    }
+    let vals: std::result::Result<Vec<f64>, _> =
+        text.split_whitespace().map(str::parse::<f64>).collect();
+    let vals = vals.map_err(|e| bad(&src, "matrix", format!("not a number: {e}")))?;
+    if vals.len() != 16 {
+        return Err(bad(
+            &src,
+            "matrix",
+            format!("has {} numbers, a 4×4 needs 16", vals.len()),
+        ));
+    }
+    let m: [f64; 16] = std::array::from_fn(|i| vals[i]);
+    pose_from_rows(&m, &src, "matrix")
+}

@@ -1,0 +1,277 @@
+//! Importers: fixtures written in the upstream layouts (with non-identity camera extrinsics);
+//! the jaw axis and the depth offset survive each conversion, and a grasp that is reachable in
+//! the source convention is reachable after import.
+
+use std::process::Command;
+
+use physv2a::math::{Mat3, Pose, Vec3, so3};
+use physv2a::plan::{Method, Settings};
+use physv2a::scene::Scene;
+
+fn rows(p: &Pose) -> String {
+    let m = p.to_rows();
+    m.iter()
+        .map(|r| {
+            r.iter()
+                .map(|v| format!("{v:.18e}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n"
+}
+
+fn base_from_cam() -> Pose {
+    Pose::new(
+        so3::exp(&Vec3::new(2.0, -0.4, 0.9)),
+        Vec3::new(0.6, -0.3, 0.8),
+    )
+}
+
+fn npy_f64(rows: &[[f64; 17]]) -> Vec<u8> {
+    let mut header = format!(
+        "{{'descr': '<f8', 'fortran_order': False, 'shape': ({}, 17), }}",
+        rows.len()
+    );
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    for r in rows {
+        for v in r {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    out
+}
+
+fn run(args: &[&str]) -> (i32, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_physv2a"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// Writes the demo scene's object motion as FoundationPose files seen from a tilted camera.
+fn write_object_poses(dir: &std::path::Path, scene: &Scene) {
+    let obj = dir.join("ob_in_cam");
+    std::fs::create_dir_all(&obj).unwrap();
+    let cam_from_base = base_from_cam().inverse();
+    for (i, p) in scene.object.iter().enumerate() {
+        std::fs::write(obj.join(format!("{i:06}.txt")), rows(&cam_from_base.mul(p))).unwrap();
+    }
+    std::fs::write(dir.join("cam_to_base.txt"), rows(&base_from_cam())).unwrap();
+}
+
+#[test]
+fn graspgen_import_keeps_jaw_axis_depth_and_reachability() {
+    let demo = Scene::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenes/demo.json"
+    )))
+    .unwrap();
+    let t = crate::plan::plan_with(&demo, &Settings::default(), Method::M2);
+    let sel = t.selected.unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    write_object_poses(dir.path(), &demo);
+    // GraspGen writes the gripper base in the object frame: +z approach, +x closing, the TCP
+    // `depth` further along z.
+    let depth = 0.10527314;
+    let obj_from_tcp = demo.object[0].inverse().mul(&demo.grasps[sel].pose);
+    let rz90 = Mat3::new(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0);
+    let base_rot = obj_from_tcp.rot * rz90;
+    let base_pos = obj_from_tcp.pos - base_rot.column(2) * depth;
+    // The source's closing axis (+x) is the canonical +y.
+    assert!((base_rot.column(0) - obj_from_tcp.rot.column(1)).norm() < 1e-12);
+    let q = Pose::new(base_rot, base_pos).quaternion_xyzw();
+    let yaml = format!(
+        "format: isaac_grasp\nformat_version: 1.0\ngrasps:\n  grasp_0:\n    confidence: 0.9\n    position:\n    - {}\n    - {}\n    - {}\n    orientation:\n      w: {}\n      xyz:\n      - {}\n      - {}\n      - {}\n    cspace_position:\n      finger: 0.04\n",
+        base_pos.x, base_pos.y, base_pos.z, q[3], q[0], q[1], q[2]
+    );
+    std::fs::write(dir.path().join("grasps.yml"), yaml).unwrap();
+    let out = dir.path().join("scene.json");
+    let (code, err) = run(&[
+        "scene",
+        "import",
+        "--object-poses",
+        dir.path().join("ob_in_cam").to_str().unwrap(),
+        "--fps",
+        "12.5",
+        "--cam-to-base",
+        dir.path().join("cam_to_base.txt").to_str().unwrap(),
+        "--graspgen",
+        dir.path().join("grasps.yml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let imported = Scene::load(&out).unwrap();
+    assert_eq!(imported.frames(), demo.frames());
+    for (a, b) in imported.object.iter().zip(&demo.object) {
+        assert!((a.pos - b.pos).norm() < 1e-9 && (a.rot - b.rot).norm() < 1e-9);
+    }
+    let g = &imported.grasps[0].pose;
+    let want = &demo.grasps[sel].pose;
+    assert!(
+        (g.pos - want.pos).norm() < 1e-9,
+        "TCP (depth offset) {} vs {}",
+        g.pos,
+        want.pos
+    );
+    assert!(
+        (g.rot.column(1) - want.rot.column(1)).norm() < 1e-9,
+        "jaw axis"
+    );
+    assert!(
+        (g.rot.column(2) - want.rot.column(2)).norm() < 1e-9,
+        "approach axis"
+    );
+    // Reachable before, reachable after.
+    let t2 = crate::plan::plan_with(&imported, &Settings::default(), Method::M2);
+    assert!(
+        t2.candidates[0].verdict.passed(),
+        "{:?}",
+        t2.candidates[0].verdict
+    );
+}
+
+#[test]
+fn graspnet_import_converts_axes_and_camera_frame() {
+    let demo = Scene::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenes/demo.json"
+    )))
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    write_object_poses(dir.path(), &demo);
+    // A canonical grasp in the base frame → the camera frame → graspnet axes (+x approach).
+    let g_base = demo.grasps[3].pose;
+    let g_cam = base_from_cam().inverse().mul(&g_base);
+    let p_inv = Mat3::new(0.0, 0.0, 1.0, 0.0, 1.0, 0.0, -1.0, 0.0, 0.0).transpose();
+    let r_gn = g_cam.rot * p_inv;
+    assert!(
+        (r_gn.column(0) - g_cam.rot.column(2)).norm() < 1e-12,
+        "graspnet x = canonical approach"
+    );
+    let mut row = [0.0; 17];
+    row[0] = 0.77;
+    row[1] = 0.05;
+    row[2] = 0.02;
+    row[3] = 0.02;
+    for r in 0..3 {
+        for c in 0..3 {
+            row[4 + 3 * r + c] = r_gn[(r, c)];
+        }
+    }
+    row[13..16].copy_from_slice(g_cam.pos.as_slice());
+    row[16] = -1.0;
+    std::fs::write(dir.path().join("0000.npy"), npy_f64(&[row])).unwrap();
+    let json = dir.path().join("cam.json");
+    let bc = base_from_cam();
+    let q = bc.quaternion_xyzw();
+    std::fs::write(&json, format!(r#"{{"translation": [{}, {}, {}], "rotation_xyzw": [{}, {}, {}, {}], "parent": "base_link", "child": "camera"}}"#, bc.pos.x, bc.pos.y, bc.pos.z, q[0], q[1], q[2], q[3])).unwrap();
+    let out = dir.path().join("scene.json");
+    let (code, err) = run(&[
+        "scene",
+        "import",
+        "--object-poses",
+        dir.path().join("ob_in_cam").to_str().unwrap(),
+        "--fps",
+        "12.5",
+        "--cam-to-base",
+        json.to_str().unwrap(),
+        "--graspnet",
+        dir.path().join("0000.npy").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let imported = Scene::load(&out).unwrap();
+    let g = &imported.grasps[0];
+    assert!((g.pose.pos - g_base.pos).norm() < 1e-9);
+    assert!((g.pose.rot - g_base.rot).norm() < 1e-9);
+    assert_eq!(g.width_m, Some(0.05));
+    assert_eq!(g.confidence, 0.77);
+}
+
+#[test]
+fn bad_upstream_files_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let obj = dir.path().join("ob_in_cam");
+    std::fs::create_dir_all(&obj).unwrap();
+    std::fs::write(obj.join("000000.txt"), rows(&Pose::IDENTITY)).unwrap();
+    std::fs::write(
+        obj.join("000001.txt"),
+        "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 1 1\n",
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("ext.txt"), rows(&Pose::IDENTITY)).unwrap();
+    let out = dir.path().join("s.json");
+    let (code, err) = run(&[
+        "scene",
+        "import",
+        "--object-poses",
+        obj.to_str().unwrap(),
+        "--fps",
+        "10",
+        "--cam-to-base",
+        dir.path().join("ext.txt").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("000001.txt") && err.contains("bottom row"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing half-written");
+    // A reflection in a graspnet row.
+    std::fs::write(obj.join("000001.txt"), rows(&Pose::IDENTITY)).unwrap();
+    let mut row = [0.0; 17];
+    row[4] = 1.0;
+    row[8] = 1.0;
+    row[12] = -1.0;
+    std::fs::write(dir.path().join("g.npy"), npy_f64(&[[0.5; 17], row])).unwrap();
+    let (code, err) = run(&[
+        "scene",
+        "import",
+        "--object-poses",
+        obj.to_str().unwrap(),
+        "--fps",
+        "10",
+        "--cam-to-base",
+        dir.path().join("ext.txt").to_str().unwrap(),
+        "--graspnet",
+        dir.path().join("g.npy").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("g.npy") && err.contains("row 0"), "{err}");
+    // A GraspGen quaternion that is not unit.
+    std::fs::write(dir.path().join("g.yml"), "format: isaac_grasp\ngrasps:\n  grasp_0:\n    confidence: 0.5\n    position: [0, 0, 0]\n    orientation:\n      w: 2\n      xyz: [0, 0, 0]\n").unwrap();
+    let (code, err) = run(&[
+        "scene",
+        "import",
+        "--object-poses",
+        obj.to_str().unwrap(),
+        "--fps",
+        "10",
+        "--cam-to-base",
+        dir.path().join("ext.txt").to_str().unwrap(),
+        "--graspgen",
+        dir.path().join("g.yml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("grasps.grasp_0.orientation"), "{err}");
+}
