@@ -527,7 +527,7 @@ pub fn evaluate(
                 (0, f64::INFINITY),
                 |a, (t, v)| if v < a.1 { (t, v) } else { a },
             );
-    let (kt, kv) = c
+    let (_, kv) = c
         .kappa
         .iter()
         .copied()
@@ -555,16 +555,13 @@ pub fn evaluate(
             Some(b),
             "kappa(J_s) <= kappa_safe",
         ),
-        _ => {
-            let _ = kt;
-            pass(
-                StageId::Singularity,
-                smv,
-                s.sigma_min_safe,
-                Some(smt),
-                "sigma_min(J_s) >= sigma_safe",
-            )
-        }
+        _ => pass(
+            StageId::Singularity,
+            smv,
+            s.sigma_min_safe,
+            Some(smt),
+            "sigma_min(J_s) >= sigma_safe",
+        ),
     };
     if !record(&mut c, r) {
         return c;

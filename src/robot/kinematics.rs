@@ -130,9 +130,3 @@ pub fn fk_all_links(model: &Model, data: &mut Data, q: &[f64]) -> Vec<Pose> {
         })
         .collect()
 }
-
-/// Internal-frame → link-frame rotation, exposed for tests of the alignment trick.
-#[allow(dead_code)]
-pub(crate) fn link_rotation(model: &Model, data: &Data, i: usize) -> Mat3 {
-    data.frames[i].rot * model.joints[i].joint_to_link
-}
