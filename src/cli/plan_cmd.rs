@@ -182,8 +182,12 @@ pub(crate) struct ImportArgs {
     #[arg(long, default_value_t = 0.10527314)]
     gripper_depth: f64,
     /// graspnetAPI/AnyGrasp `.npy` (N×17; +x approach, +y closing, centre origin; camera frame).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "contact_graspnet")]
     graspnet: Option<PathBuf>,
+    /// Contact-GraspNet `predictions_*.npz`, unsegmented (key -1; panda_hand base, +z approach,
+    /// +x closing, TCP 0.1034 m along z; camera frame).
+    #[arg(long, conflicts_with = "graspgen")]
+    contact_graspnet: Option<PathBuf>,
     /// Frame of the grasps: `object` (GraspGen mesh demo default) or `camera`.
     #[arg(long)]
     grasp_frame: Option<String>,
@@ -213,11 +217,16 @@ fn import(a: &ImportArgs) -> Result<()> {
     let (_names, cam_from_obj) = import::load_ob_in_cam(&a.object_poses)?;
     let object: Vec<physv2a::math::Pose> =
         cam_from_obj.iter().map(|p| base_from_cam.mul(p)).collect();
-    let (grasps, default_frame) = match (&a.graspgen, &a.graspnet) {
-        (Some(p), None) => (import::load_graspgen_yaml(p, a.gripper_depth)?, "object"),
-        (None, Some(p)) => (import::load_graspnet_npy(p)?, "camera"),
-        (None, None) => (Vec::new(), "object"),
-        _ => return Err(bad("give one of --graspgen or --graspnet")),
+    let (grasps, default_frame) = match (&a.graspgen, &a.graspnet, &a.contact_graspnet) {
+        (Some(p), None, None) => (import::load_graspgen_yaml(p, a.gripper_depth)?, "object"),
+        (None, Some(p), None) => (import::load_graspnet_npy(p)?, "camera"),
+        (None, None, Some(p)) => (import::load_contact_graspnet_npz(p)?, "camera"),
+        (None, None, None) => (Vec::new(), "object"),
+        _ => {
+            return Err(bad(
+                "give one of --graspgen, --graspnet or --contact-graspnet",
+            ));
+        }
     };
     let frame = a.grasp_frame.as_deref().unwrap_or(default_frame);
     let k = a.grasp_camera_frame;

@@ -275,3 +275,73 @@ fn bad_upstream_files_are_named() {
     assert_eq!(code, 2);
     assert!(err.contains("grasps.grasp_0.orientation"), "{err}");
 }
+
+#[test]
+fn contact_graspnet_unsegmented_npz_reads_and_segmented_is_refused() {
+    let fx = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/it/fixtures"));
+    let got = physv2a::scene::import::load_contact_graspnet_npz(&fx.join("cgn_full.npz")).unwrap();
+    let want: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fx.join("cgn_expected.json")).unwrap())
+            .unwrap();
+    assert_eq!(got.len(), 2);
+    for (g, w) in got.iter().zip(want.as_array().unwrap()) {
+        let p: Vec<f64> = serde_json::from_value(w["position"].clone()).unwrap();
+        let r: Vec<Vec<f64>> = serde_json::from_value(w["rotation_rows"].clone()).unwrap();
+        for i in 0..3 {
+            assert!(
+                (g.pose.pos[i] - p[i]).abs() < 1e-6,
+                "TCP depth offset: {} vs {p:?}",
+                g.pose.pos
+            );
+            for j in 0..3 {
+                // float32 input, re-orthonormalised: agree to float32 precision.
+                assert!((g.pose.rot[(i, j)] - r[i][j]).abs() < 1e-5, "jaw axis");
+            }
+        }
+        assert!((g.confidence - w["confidence"].as_f64().unwrap()).abs() < 1e-7);
+    }
+    let e = physv2a::scene::import::load_contact_graspnet_npz(&fx.join("cgn_segmented.npz"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("cgn_segmented.npz") && (e.contains("segmented") || e.contains("unpickle")),
+        "{e}"
+    );
+}
+
+#[test]
+fn contact_graspnet_through_the_cli() {
+    let demo = Scene::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenes/demo.json"
+    )))
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    write_object_poses(dir.path(), &demo);
+    let fx = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/it/fixtures/cgn_full.npz"
+    );
+    let out = dir.path().join("scene.json");
+    let (code, err) = run(&[
+        "scene",
+        "import",
+        "--object-poses",
+        dir.path().join("ob_in_cam").to_str().unwrap(),
+        "--fps",
+        "10",
+        "--cam-to-base",
+        dir.path().join("cam_to_base.txt").to_str().unwrap(),
+        "--contact-graspnet",
+        fx,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let s = Scene::load(&out).unwrap();
+    assert_eq!(s.grasps.len(), 2);
+    // Camera-frame grasps: G_base(0) = T_base_obj(0) · T_cam_obj(0)⁻¹ · G_cam = T_base_cam · G_cam.
+    let g = physv2a::scene::import::load_contact_graspnet_npz(std::path::Path::new(fx)).unwrap();
+    let want = base_from_cam().mul(&g[0].pose);
+    assert!((s.grasps[0].pose.pos - want.pos).norm() < 1e-9);
+}

@@ -7,13 +7,16 @@
 //! | --- | --- | --- | --- | --- |
 //! | GraspGen `isaac_grasp` YAML | +z | +x | gripper base | `R · Rz(−90°)`, origin + `depth` along z |
 //! | graspnetAPI / AnyGrasp `.npy` (N×17) | +x | +y | grasp centre | `R · P`, `P = [−e_z, e_y, e_x]`, origin kept |
+//! | Contact-GraspNet `.npz` (unsegmented) | +z | +x | panda_hand base | `R · Rz(−90°)`, origin + 0.1034 m along z |
 //! | FoundationPose / BundleSDF `ob_in_cam/*.txt` | – | – | – | `T_base_obj = T_base_cam · T_cam_obj` |
 
+mod contact_graspnet;
 mod extrinsics;
 mod foundationpose;
 mod graspgen;
 mod graspnet;
 
+pub use contact_graspnet::{CGN_TCP_DEPTH_M, load_contact_graspnet_npz};
 pub use extrinsics::load_extrinsics;
 pub use foundationpose::load_ob_in_cam;
 pub use graspgen::load_graspgen_yaml;
