@@ -107,11 +107,7 @@ fn read_member(
 /// Reads the unsegmented (`-1`) grasps as canonical TCP poses in the camera frame.
 pub fn load_contact_graspnet_npz(path: &std::path::Path) -> Result<Vec<SourceGrasp>> {
     let src = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| crate::Error::Io {
-        action: "reading",
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = crate::io::read_bytes(path)?;
     let mut archive = zip::ZipArchive::new(std::io::Cursor::new(bytes))
         .map_err(|e| bad(&src, "(zip)", e.to_string()))?;
     let grasps_v = read_member(&mut archive, "pred_grasps_cam.npy", &src)?;

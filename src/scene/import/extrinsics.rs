@@ -2,7 +2,7 @@
 //! `np.savetxt` writes), or JSON / YAML `{translation: [x, y, z], rotation_xyzw: [x, y, z, w],
 //! parent: base, child: camera}` giving `base_from_camera`.
 
-use super::{bad, pose_from_rows};
+use super::{bad, pose_from_text};
 use crate::Result;
 use crate::math::{Pose, quat};
 
@@ -46,16 +46,5 @@ pub fn load_extrinsics(path: &std::path::Path) -> Result<Pose> {
         }
         return Ok(Pose::from_pos_quat([t[0], t[1], t[2]], q));
     }
-    let vals: std::result::Result<Vec<f64>, _> =
-        text.split_whitespace().map(str::parse::<f64>).collect();
-    let vals = vals.map_err(|e| bad(&src, "matrix", format!("not a number: {e}")))?;
-    if vals.len() != 16 {
-        return Err(bad(
-            &src,
-            "matrix",
-            format!("has {} numbers, a 4×4 needs 16", vals.len()),
-        ));
-    }
-    let m: [f64; 16] = std::array::from_fn(|i| vals[i]);
-    pose_from_rows(&m, &src, "matrix")
+    pose_from_text(&text, &src)
 }

@@ -1,7 +1,7 @@
 //! FoundationPose / BundleSDF `ob_in_cam/<id>.txt`: one 4 × 4 `T_cam_obj` per frame (16
 //! whitespace-separated numbers), frames ordered by file name; times from the frame rate.
 
-use super::{bad, pose_from_rows};
+use super::{bad, pose_from_text};
 use crate::Result;
 use crate::math::Pose;
 
@@ -34,18 +34,7 @@ pub fn load_ob_in_cam(dir: &std::path::Path) -> Result<(Vec<String>, Vec<Pose>)>
     for f in &files {
         let fs = f.display().to_string();
         let text = crate::io::read_text(f)?;
-        let vals: std::result::Result<Vec<f64>, _> =
-            text.split_whitespace().map(str::parse::<f64>).collect();
-        let vals = vals.map_err(|e| bad(&fs, "matrix", format!("not a number: {e}")))?;
-        if vals.len() != 16 {
-            return Err(bad(
-                &fs,
-                "matrix",
-                format!("has {} numbers, a 4×4 needs 16", vals.len()),
-            ));
-        }
-        let m: [f64; 16] = std::array::from_fn(|i| vals[i]);
-        poses.push(pose_from_rows(&m, &fs, "matrix")?);
+        poses.push(pose_from_text(&text, &fs)?);
         names.push(
             f.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())

@@ -10,11 +10,7 @@ use crate::math::{Mat3, Pose, Vec3, quat};
 /// Reads the rows, converted to canonical TCP poses in the camera frame.
 pub fn load_graspnet_npy(path: &std::path::Path) -> Result<Vec<SourceGrasp>> {
     let src = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| crate::Error::Io {
-        action: "reading",
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = crate::io::read_bytes(path)?;
     let npy = npyz::NpyFile::new(&bytes[..]).map_err(|e| bad(&src, "(header)", e.to_string()))?;
     let shape = npy.shape().to_vec();
     if shape.len() != 2 || shape[1] != 17 {

@@ -67,6 +67,23 @@ pub(crate) fn pose_from_rows(m: &[f64; 16], src: &str, entry: &str) -> Result<Po
     ))
 }
 
+/// A pose from 16 whitespace-separated numbers (a row-major 4 × 4, as `np.savetxt` or Eigen
+/// streams write them), validated.
+pub(crate) fn pose_from_text(text: &str, src: &str) -> Result<Pose> {
+    let vals: std::result::Result<Vec<f64>, _> =
+        text.split_whitespace().map(str::parse::<f64>).collect();
+    let vals = vals.map_err(|e| bad(src, "matrix", format!("not a number: {e}")))?;
+    if vals.len() != 16 {
+        return Err(bad(
+            src,
+            "matrix",
+            format!("has {} numbers, a 4×4 needs 16", vals.len()),
+        ));
+    }
+    let m: [f64; 16] = std::array::from_fn(|i| vals[i]);
+    pose_from_rows(&m, src, "matrix")
+}
+
 pub(crate) fn rotation_checked(r: &Mat3, src: &str, entry: &str) -> Result<()> {
     let ortho = (r.transpose() * r - Mat3::identity()).norm();
     if ortho > 1e-4 {
