@@ -215,18 +215,30 @@ fn bad_upstream_files_are_named() {
     .unwrap();
     std::fs::write(dir.path().join("ext.txt"), rows(&Pose::IDENTITY)).unwrap();
     let out = dir.path().join("s.json");
-    let (code, err) = run(&[
-        "scene",
-        "import",
-        "--object-poses",
-        obj.to_str().unwrap(),
-        "--fps",
-        "10",
-        "--cam-to-base",
-        dir.path().join("ext.txt").to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    // `scene import` on these files, optionally with one grasp file.
+    let import_with = |grasps: Option<(&str, &str)>| {
+        let mut args: Vec<String> = [
+            "scene",
+            "import",
+            "--object-poses",
+            obj.to_str().unwrap(),
+            "--fps",
+            "10",
+            "--cam-to-base",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        args.push(dir.path().join("ext.txt").display().to_string());
+        if let Some((flag, file)) = grasps {
+            args.push(flag.to_owned());
+            args.push(dir.path().join(file).display().to_string());
+        }
+        args.push("--out".into());
+        args.push(out.display().to_string());
+        run(&args.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    let (code, err) = import_with(None);
     assert_eq!(code, 2);
     assert!(
         err.contains("000001.txt") && err.contains("bottom row"),
@@ -240,38 +252,12 @@ fn bad_upstream_files_are_named() {
     row[8] = 1.0;
     row[12] = -1.0;
     std::fs::write(dir.path().join("g.npy"), npy_f64(&[[0.5; 17], row])).unwrap();
-    let (code, err) = run(&[
-        "scene",
-        "import",
-        "--object-poses",
-        obj.to_str().unwrap(),
-        "--fps",
-        "10",
-        "--cam-to-base",
-        dir.path().join("ext.txt").to_str().unwrap(),
-        "--graspnet",
-        dir.path().join("g.npy").to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (code, err) = import_with(Some(("--graspnet", "g.npy")));
     assert_eq!(code, 2);
     assert!(err.contains("g.npy") && err.contains("row 0"), "{err}");
     // A GraspGen quaternion that is not unit.
     std::fs::write(dir.path().join("g.yml"), "format: isaac_grasp\ngrasps:\n  grasp_0:\n    confidence: 0.5\n    position: [0, 0, 0]\n    orientation:\n      w: 2\n      xyz: [0, 0, 0]\n").unwrap();
-    let (code, err) = run(&[
-        "scene",
-        "import",
-        "--object-poses",
-        obj.to_str().unwrap(),
-        "--fps",
-        "10",
-        "--cam-to-base",
-        dir.path().join("ext.txt").to_str().unwrap(),
-        "--graspgen",
-        dir.path().join("g.yml").to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (code, err) = import_with(Some(("--graspgen", "g.yml")));
     assert_eq!(code, 2);
     assert!(err.contains("grasps.grasp_0.orientation"), "{err}");
 }

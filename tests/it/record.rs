@@ -10,7 +10,6 @@ use physv2a::scene::Scene;
 #[derive(Debug, Default, Clone, PartialEq)]
 struct EntityStats {
     rows: usize,
-    instances: usize,
     archetypes: std::collections::BTreeSet<String>,
 }
 
@@ -32,7 +31,6 @@ fn decode(path: &std::path::Path) -> BTreeMap<String, EntityStats> {
                     e.archetypes.insert(a.short_name().to_owned());
                 }
             }
-            let _ = &mut e.instances;
         }
     }
     out
