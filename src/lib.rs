@@ -16,6 +16,7 @@
 pub mod error;
 pub mod export;
 pub mod io;
+pub mod limits;
 pub mod math;
 pub mod plan;
 pub mod reach;
@@ -23,6 +24,7 @@ pub mod reach;
 pub mod record;
 pub mod robot;
 pub mod scene;
+pub mod session;
 
 pub use error::{Error, Result};
 /// Re-export of the linear-algebra crate used in every public signature.

@@ -109,8 +109,27 @@ fn quiet_broken_pipe() {
     }));
 }
 
+/// On SIGINT/SIGTERM: delete the in-flight temporary and lock files, then exit with the
+/// conventional code (128 + signal).
+fn clean_up_on_signals() {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
+        return;
+    };
+    let _ignored = std::thread::Builder::new()
+        .name("signals".into())
+        .spawn(move || {
+            if let Some(sig) = signals.forever().next() {
+                physv2a::io::remove_in_flight();
+                #[allow(clippy::exit)]
+                std::process::exit(128 + sig);
+            }
+        });
+}
+
 pub(crate) fn main() -> ExitCode {
     quiet_broken_pipe();
+    clean_up_on_signals();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -120,8 +139,11 @@ pub(crate) fn main() -> ExitCode {
         }
     };
     if let Some(n) = cli.threads {
-        if n == 0 {
-            eprintln!("error: --threads must be at least 1");
+        if n == 0 || n > physv2a::limits::MAX_THREADS {
+            eprintln!(
+                "error: --threads: {n} is not within 1..={}",
+                physv2a::limits::MAX_THREADS
+            );
             return ExitCode::from(2);
         }
         // Only fails when a pool already exists, which cannot happen here.

@@ -119,8 +119,14 @@ fn export(
         }
         ExportArg::Csv => {
             let prov = serde_json::json!({"scene": trace.scene_id, "candidate": c.id, "source_id": c.source_id, "robot": trace.robot.origin, "tip": trace.robot.tip, "base_frame": model.root_link, "method": trace.method.as_str()});
-            let (csv, sidecar) = physv2a::export::write_csv(&traj, &prov)?;
             let side = out.with_extension("json");
+            if side == out {
+                return Err(bad(format!(
+                    "--out {name}: the CSV's JSON sidecar is written to the same name with a .json extension, which is the CSV file itself; name the CSV file e.g. {}",
+                    out.with_extension("csv").display()
+                )));
+            }
+            let (csv, sidecar) = physv2a::export::write_csv(&traj, &prov)?;
             physv2a::io::write_atomic(out, csv.as_bytes())?;
             physv2a::io::write_atomic(&side, serde_json::to_string_pretty(&sidecar)?.as_bytes())?;
         }
@@ -257,13 +263,31 @@ fn import(a: &ImportArgs) -> Result<()> {
             source_id: Some(g.source_id.clone()),
         });
     }
+    // The robot: a shipped name, or a URDF file (stored as an absolute path, since the scene
+    // may be read from another directory).
+    let robot_file = if physv2a::robot::SHIPPED_NAMES.contains(&a.robot.as_str()) {
+        physv2a::scene::RobotFile {
+            name: Some(a.robot.clone()),
+            ..Default::default()
+        }
+    } else if Path::new(&a.robot).is_file() {
+        let abs = std::fs::canonicalize(&a.robot)
+            .map_err(|e| bad(format!("--robot: {}: {e}", a.robot)))?;
+        physv2a::scene::RobotFile {
+            urdf: Some(abs.display().to_string()),
+            ..Default::default()
+        }
+    } else {
+        return Err(bad(format!(
+            "--robot: \"{}\" is neither a shipped robot ({}) nor a URDF file",
+            a.robot,
+            physv2a::robot::SHIPPED_NAMES.join(", ")
+        )));
+    };
     let file = physv2a::scene::SceneFile {
         schema_version: physv2a::scene::SCHEMA_VERSION,
         id: a.out.file_stem().map(|s| s.to_string_lossy().into_owned()),
-        robot: physv2a::scene::RobotFile {
-            name: Some(a.robot.clone()),
-            ..Default::default()
-        },
+        robot: robot_file,
         table_z: 0.0,
         trajectory: object
             .iter()
@@ -279,8 +303,10 @@ fn import(a: &ImportArgs) -> Result<()> {
             ..Default::default()
         },
     };
-    // Validate through the same path as every scene before writing.
-    Scene::from_file(file.clone(), &a.out.display().to_string(), "imported")?;
+    // Validate through the same path as every scene (and `scene validate`) before writing.
+    let out_src = a.out.display().to_string();
+    let scene = Scene::from_file(file.clone(), &out_src, "imported")?;
+    scene.robot_model(Path::new("."), &out_src)?;
     physv2a::io::write_atomic(&a.out, serde_json::to_string_pretty(&file)?.as_bytes())?;
     println!(
         "wrote {} ({} frames, {} grasps in the {frame} frame)",
@@ -308,11 +334,15 @@ pub(crate) fn plan_scene(
     scene_src: &str,
     base_dir: &Path,
     settings: &Settings,
+    settings_src: &str,
     method: Method,
 ) -> Result<Trace> {
     let model = scene.robot_model(base_dir, scene_src)?;
-    let (file, gmm) = plan::load_qgmm(&model, settings)?;
+    let (file, gmm) = plan::load_qgmm_named(&model, settings, settings_src)?;
     let shell = plan::Shell::sample(&model, settings.workspace.reach_samples, settings.seed);
+    // The automatic home is a property of the robot, computed once per model (like the shell),
+    // not part of the gate's time.
+    let _ = physv2a::robot::auto_home(&model);
     let planner = Planner {
         model: &model,
         gmm: &gmm,
@@ -481,7 +511,18 @@ pub(crate) fn run(a: &RunArgs) -> Result<()> {
     let src = a.scene.display().to_string();
     let scene = Scene::load(&a.scene)?;
     let base = a.scene.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let trace = plan_scene(&scene, &src, &base, &settings, a.method.into())?;
+    let settings_src = a
+        .settings
+        .as_ref()
+        .map_or("default settings".to_owned(), |p| p.display().to_string());
+    let trace = plan_scene(
+        &scene,
+        &src,
+        &base,
+        &settings,
+        &settings_src,
+        a.method.into(),
+    )?;
     if let Some(p) = &a.trace {
         physv2a::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
     }
@@ -491,7 +532,7 @@ pub(crate) fn run(a: &RunArgs) -> Result<()> {
     }
     #[cfg(feature = "rerun")]
     if a.record.is_some() || a.viewer.serve || a.viewer.connect.is_some() || a.viewer.spawn {
-        let session = super::record_cmd::Session::new(
+        let session = physv2a::session::Session::new(
             &scene,
             &settings,
             a.method.into(),
@@ -612,20 +653,20 @@ pub(crate) fn demo(viewer: &super::record_cmd::ViewerArgs) -> Result<()> {
         "assets/scenes/demo.json",
         Path::new("."),
         &settings,
+        "default settings",
         Method::M2,
     )?;
     print_human(&trace);
-    let session =
-        super::record_cmd::Session::new(&scene, &settings, Method::M2, trace.timings_ms.clone());
+    let mut session =
+        physv2a::session::Session::new(&scene, &settings, Method::M2, trace.timings_ms.clone());
     let dir = Path::new("sessions");
-    super::record_cmd::save_session(&dir.join("demo.session.json"), &session)?;
-    #[cfg(feature = "rerun")]
-    super::record_cmd::emit(
-        &trace,
-        Some(&dir.join("demo.rrd")),
-        &session.recording_id(),
-        viewer,
+    super::record_cmd::save_session_pair(
+        &dir.join("demo.session.json"),
+        &mut session,
+        Some(&trace),
     )?;
+    #[cfg(feature = "rerun")]
+    super::record_cmd::emit(&trace, None, &session.recording_id(), viewer)?;
     #[cfg(not(feature = "rerun"))]
     let _ = viewer;
     println!("session: {}", dir.join("demo.session.json").display());
@@ -644,7 +685,7 @@ pub(crate) fn replay(
     let src = path.display().to_string();
     let scene = Scene::from_file(session.scene.clone(), &src, &session.scene_id)?;
     let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let trace = plan_scene(&scene, &src, &base, &session.settings, session.method)?;
+    let trace = plan_scene(&scene, &src, &base, &session.settings, &src, session.method)?;
     if let Some(p) = trace_out {
         physv2a::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
     }

@@ -76,8 +76,26 @@ pub(crate) fn run(cmd: QgmmCmd) -> Result<()> {
             if !table_z.is_finite() {
                 return Err(bad("--table-z: not finite"));
             }
-            if samples == 0 {
-                return Err(bad("--samples: must be positive"));
+            if samples == 0 || samples > physv2a::limits::MAX_QGMM_SAMPLES {
+                return Err(bad(format!(
+                    "--samples: {samples} is not within 1..={}",
+                    physv2a::limits::MAX_QGMM_SAMPLES
+                )));
+            }
+            if components == 0
+                || components > physv2a::limits::MAX_QGMM_COMPONENTS
+                || components > samples
+            {
+                return Err(bad(format!(
+                    "--components: {components} is not within 1..={} (and at most --samples)",
+                    physv2a::limits::MAX_QGMM_COMPONENTS
+                )));
+            }
+            if max_iter == 0 || max_iter > physv2a::limits::MAX_IK_ITERS {
+                return Err(bad(format!(
+                    "--max-iter: {max_iter} is not within 1..={}",
+                    physv2a::limits::MAX_IK_ITERS
+                )));
             }
             if !(0.0..=100.0).contains(&threshold_percentile) {
                 return Err(bad("--threshold-percentile: must be within 0..100"));

@@ -10,14 +10,12 @@ use anyhow::Result;
 #[cfg(feature = "rerun")]
 use anyhow::{Context as _, bail};
 use clap::Args;
-use serde::{Deserialize, Serialize};
 
 #[cfg(feature = "rerun")]
 use physv2a::plan::Trace;
-use physv2a::plan::{Method, Settings};
 #[cfg(feature = "rerun")]
 use physv2a::robot::Robot;
-use physv2a::scene::{Scene, SceneFile};
+use physv2a::session::Session;
 
 /// Viewer options shared by `run`, `demo` and `replay`.
 #[derive(Args, Debug, Clone, Default)]
@@ -38,59 +36,6 @@ pub(crate) struct ViewerArgs {
     /// Start `rerun` (if on PATH) and stream to it.
     #[arg(long)]
     pub(crate) spawn: bool,
-}
-
-/// A saved session: everything needed to replay a run bit for bit.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct Session {
-    /// Session schema version.
-    pub(crate) schema_version: u32,
-    /// Program version that wrote it.
-    pub(crate) program_version: String,
-    /// The scene, embedded.
-    pub(crate) scene: SceneFile,
-    /// Scene id.
-    pub(crate) scene_id: String,
-    /// Settings.
-    pub(crate) settings: Settings,
-    /// Seed (also in the settings).
-    pub(crate) seed: u64,
-    /// Method.
-    pub(crate) method: Method,
-    /// Stage timings of the original run (ms). A replay records these, not its own, so that its
-    /// `.rrd` equals the original under `rerun rrd compare`; it prints its own.
-    #[serde(default)]
-    pub(crate) timings_ms: std::collections::BTreeMap<String, f64>,
-}
-
-impl Session {
-    pub(crate) fn new(
-        scene: &Scene,
-        settings: &Settings,
-        method: Method,
-        timings_ms: std::collections::BTreeMap<String, f64>,
-    ) -> Self {
-        Self {
-            schema_version: 1,
-            program_version: env!("CARGO_PKG_VERSION").into(),
-            scene: scene.file.clone(),
-            scene_id: scene.id.clone(),
-            settings: settings.clone(),
-            seed: settings.seed,
-            method,
-            timings_ms,
-        }
-    }
-
-    /// The recording id: derived from the session's content (timings excluded).
-    #[cfg_attr(not(feature = "rerun"), allow(dead_code))]
-    pub(crate) fn recording_id(&self) -> String {
-        let mut s = self.clone();
-        s.timings_ms.clear();
-        let text = serde_json::to_string(&s).unwrap_or_default();
-        physv2a::io::stable_id(&text)
-    }
 }
 
 #[cfg(feature = "rerun")]
@@ -201,21 +146,46 @@ fn check_viewer(url: &str) -> Result<()> {
     )
 }
 
-/// Writes the session file atomically.
-pub(crate) fn save_session(path: &Path, s: &Session) -> Result<()> {
-    physv2a::io::write_atomic(path, serde_json::to_string_pretty(s)?.as_bytes())?;
-    Ok(())
+/// Loads a session file, printing what differs from this build.
+pub(crate) fn load_session(path: &Path) -> Result<Session> {
+    let (s, warnings) = Session::load(path)?;
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+    let rrd = physv2a::session::rrd_path(path);
+    if rrd.exists()
+        && let Some(w) = s.verify_rrd(&rrd)
+    {
+        eprintln!("warning: {w}");
+    }
+    Ok(s)
 }
 
-/// Loads a session file.
-pub(crate) fn load_session(path: &Path) -> Result<Session> {
-    let src = path.display().to_string();
-    let text = physv2a::io::read_text(path)?;
-    let de = &mut serde_json::Deserializer::from_str(&text);
-    let s: Session = serde_path_to_error::deserialize(de).map_err(|e| {
-        let p = e.path().to_string();
-        super::bad(format!("{src}: {p}: {}", e.into_inner()))
-    })?;
-    s.settings.validate(&src)?;
-    Ok(s)
+/// Writes the session and (with the `rerun` feature) its recording as a locked pair.
+pub(crate) fn save_session_pair(
+    path: &Path,
+    session: &mut Session,
+    trace_for_rrd: Option<&physv2a::plan::Trace>,
+) -> Result<()> {
+    #[cfg(feature = "rerun")]
+    if let Some(trace) = trace_for_rrd {
+        let rid = session.recording_id();
+        let spec = robot_spec(trace);
+        let rrd = physv2a::session::rrd_path(path);
+        let t = std::time::Instant::now();
+        session.save_pair(path, Some(&rrd), |p| {
+            physv2a::record::save_rrd(trace, spec.as_ref(), p, &rid)
+        })?;
+        let size = std::fs::metadata(&rrd).map(|m| m.len()).unwrap_or(0);
+        eprintln!(
+            "recorded {} ({:.1} kB) in {:.0} ms",
+            rrd.display(),
+            size as f64 / 1024.0,
+            t.elapsed().as_secs_f64() * 1e3
+        );
+        return Ok(());
+    }
+    let _ = trace_for_rrd;
+    session.save_pair(path, None, |_| Ok(()))?;
+    Ok(())
 }

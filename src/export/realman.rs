@@ -90,7 +90,21 @@ pub fn write_realman(traj: &JointTrajectory<'_>, o: &RealmanOptions) -> Result<S
         ));
     }
     let (t0, t1) = (traj.times[0], traj.times[traj.times.len() - 1]);
-    let frames = ((t1 - t0) / o.period_s).ceil() as usize + 1;
+    // The frame count is derived from the input: check it before allocating or looping.
+    let span = ((t1 - t0) / o.period_s).ceil();
+    let max = crate::limits::MAX_EXPORT_POINTS;
+    if !span.is_finite() || span + 1.0 > max as f64 {
+        return Err(refuse(
+            "realman",
+            "times",
+            format!(
+                "the trajectory lasts {:.6e} s: at a {:.1} ms period that is more than the limit of {max} frames",
+                t1 - t0,
+                o.period_s * 1e3
+            ),
+        ));
+    }
+    let frames = span as usize + 1;
     let mut out = String::new();
     let mut prev: Option<Vec<f64>> = None;
     for f in 0..frames {

@@ -252,9 +252,380 @@ fn wrapped_step(model: &Model, a: &[f64], b: &[f64]) -> f64 {
         .sqrt()
 }
 
-/// Evaluates one candidate through the gate. With `all_stages`, every stage runs even after a
-/// failure (IK then continues with best-effort solutions); otherwise the candidate stops at its
-/// first failed stage (the paper's hierarchy).
+fn argmin(v: &[f64]) -> (usize, f64) {
+    v.iter().copied().enumerate().fold(
+        (0, f64::INFINITY),
+        |a, (t, x)| if x < a.1 { (t, x) } else { a },
+    )
+}
+
+fn argmax(v: &[f64]) -> (usize, f64) {
+    v.iter().copied().enumerate().fold(
+        (0, f64::NEG_INFINITY),
+        |a, (t, x)| if x > a.1 { (t, x) } else { a },
+    )
+}
+
+/// A candidate on its way through the gate: what the stages so far have found, and its trace.
+#[derive(Debug)]
+pub struct CandidateState<'a> {
+    /// The shared inputs.
+    pub ctx: &'a GateContext<'a>,
+    /// Candidate id (scene order).
+    pub id: usize,
+    /// Fused TCP trajectory (Eq. 3–5).
+    pub tcp: Vec<Pose>,
+    /// Every stage runs even after a failure (`--all-stages`).
+    pub all_stages: bool,
+    /// Start-IK solution (best effort when `start_ik` failed).
+    pub q0: Option<Vec<f64>>,
+    /// Joint steps between consecutive waypoints, once computed.
+    pub steps: Option<Vec<f64>>,
+    /// The trace being built.
+    pub trace: CandidateTrace,
+}
+
+impl CandidateState<'_> {
+    /// The complete joint trajectory, if IK produced one.
+    pub fn joints(&self) -> Option<&[Vec<f64>]> {
+        self.trace
+            .joints
+            .as_deref()
+            .filter(|j| j.len() == self.tcp.len())
+    }
+
+    fn ik_options(&self) -> IkOptions {
+        let s = self.ctx.settings;
+        let ik = &s.ik;
+        IkOptions {
+            tol_pos_m: ik.tight_pos_m,
+            tol_rot_rad: ik.tight_rot_rad,
+            max_iters: ik.max_iters,
+            restarts: ik.start_restarts,
+            seed: candidate_seed(s, self.id),
+            l0_m: s.l0_m,
+            limit_zone: ik.limit_zone,
+            limit_gain: ik.limit_gain,
+            limit_iters: ik.limit_iters,
+            restart_margin: s.joint_limit_margin,
+            ..IkOptions::default()
+        }
+    }
+
+    fn seq_options(&self) -> SeqOptions {
+        let ik = &self.ctx.settings.ik;
+        SeqOptions {
+            ik: IkOptions {
+                max_iters: ik.sequential_max_iters,
+                restarts: 0,
+                stall_iters: 0,
+                restart_margin: 0.0,
+                ..self.ik_options()
+            },
+            endpoint_pos_m: ik.endpoint_pos_m,
+            endpoint_rot_rad: ik.endpoint_rot_rad,
+            intermediate_pos_m: ik.intermediate_pos_m,
+            intermediate_rot_rad: ik.intermediate_rot_rad,
+        }
+    }
+
+    /// Per-waypoint normalised joint-limit margins (Eq. 10), computed once.
+    fn ensure_margins(&mut self) -> bool {
+        if !self.trace.limit_margin.is_empty() {
+            return true;
+        }
+        let (model, eps) = (self.ctx.model, self.ctx.settings.eps);
+        let Some(j) = self.joints() else {
+            return false;
+        };
+        let m: Vec<f64> = j
+            .iter()
+            .map(|q| robot::joint_limit_margin(model, q, eps))
+            .collect();
+        self.trace.features.min_limit_margin = Some(argmin(&m).1);
+        self.trace.limit_margin = m;
+        true
+    }
+
+    /// Joint steps and the peak joint speed against the URDF velocity limits, computed once.
+    fn ensure_steps(&mut self) -> bool {
+        if self.steps.is_some() {
+            return true;
+        }
+        let (model, times) = (self.ctx.model, self.ctx.times);
+        let Some(joints) = self.joints() else {
+            return false;
+        };
+        let steps: Vec<f64> = joints
+            .windows(2)
+            .map(|w| wrapped_step(model, &w[0], &w[1]))
+            .collect();
+        let mut peak = (0.0_f64, 0usize);
+        for (t, w) in joints.windows(2).enumerate() {
+            let dt = times[t + 1] - times[t];
+            for (j, joint) in model.joints.iter().enumerate() {
+                let d = if joint.wraps() {
+                    crate::math::wrap_angle(w[1][j] - w[0][j])
+                } else {
+                    w[1][j] - w[0][j]
+                };
+                let ratio = d.abs() / dt / joint.velocity;
+                if ratio > peak.0 {
+                    peak = (ratio, j);
+                }
+            }
+        }
+        let f = &mut self.trace.features;
+        f.max_joint_step = Some(steps.iter().copied().fold(0.0, f64::max));
+        f.peak_speed_ratio = Some(peak.0);
+        f.peak_speed_joint = Some(model.joints[peak.1].name.clone());
+        self.steps = Some(steps);
+        true
+    }
+
+    /// σ_min(J_s) and κ(J_s) per waypoint, computed once (the singularity map shows every
+    /// candidate with a complete joint trajectory).
+    fn ensure_conditioning(&mut self, data: &mut Data) -> bool {
+        if !self.trace.sigma_min.is_empty() {
+            return true;
+        }
+        let (model, l0) = (self.ctx.model, self.ctx.settings.l0_m);
+        let Some(joints) = self.joints() else {
+            return false;
+        };
+        let (mut sig, mut kap) = (Vec::with_capacity(joints.len()), Vec::new());
+        for q in joints {
+            robot::jacobian(model, data, q);
+            let k = robot::conditioning(data, l0);
+            sig.push(k.sigma_min);
+            kap.push(k.kappa);
+        }
+        let f = &mut self.trace.features;
+        f.worst_sigma_min = Some(argmin(&sig).1);
+        f.worst_kappa = Some(kap.iter().copied().fold(0.0, f64::max));
+        self.trace.sigma_min = sig;
+        self.trace.kappa = kap;
+        true
+    }
+}
+
+/// A gate stage: measures one property of the candidate (writing its per-waypoint data into
+/// the trace) and returns the result, or `None` when its inputs do not exist (no start
+/// solution, no complete joint trajectory), which ends the evaluation.
+pub type StageFn = fn(&mut CandidateState<'_>, &mut Data) -> Option<StageResult>;
+
+/// The hard stages in gate order (ARCHITECTURE.md's stage ids). A new stage is one function
+/// and one entry here.
+pub const STAGE_ORDER: [(StageId, StageFn); 8] = [
+    (StageId::Workspace, stage_workspace),
+    (StageId::Qgmm, stage_qgmm),
+    (StageId::StartIk, stage_start_ik),
+    (StageId::EndIk, stage_end_ik),
+    (StageId::FullIk, stage_full_ik),
+    (StageId::JointLimit, stage_joint_limit),
+    (StageId::Continuity, stage_continuity),
+    (StageId::Singularity, stage_singularity),
+];
+
+/// The stages `settings` turns on, in order (the opt-in `joint_speed` last).
+pub fn stage_order(settings: &Settings) -> Vec<(StageId, StageFn)> {
+    let mut v = STAGE_ORDER.to_vec();
+    if settings.joint_speed_stage {
+        v.push((StageId::JointSpeed, stage_joint_speed));
+    }
+    v
+}
+
+fn stage_workspace(c: &mut CandidateState<'_>, _: &mut Data) -> Option<StageResult> {
+    Some(workspace_stage(c.ctx, &c.tcp))
+}
+
+fn stage_qgmm(c: &mut CandidateState<'_>, _: &mut Data) -> Option<StageResult> {
+    let (r, ll) = qgmm_stage(c.ctx, &c.tcp);
+    c.trace.features.mean_log_likelihood = Some(ll.iter().sum::<f64>() / ll.len() as f64);
+    c.trace.log_likelihood = ll;
+    Some(r)
+}
+
+/// Start IK from the home seed, then seeded restarts; a converged branch that sits within
+/// ε_limit of a limit does not end the restarts while some remain.
+fn stage_start_ik(c: &mut CandidateState<'_>, data: &mut Data) -> Option<StageResult> {
+    let ik = &c.ctx.settings.ik;
+    let mut q0 = vec![0.0; c.ctx.model.dof()];
+    let r = robot::solve_into(
+        c.ctx.model,
+        data,
+        &c.tcp[0],
+        &c.ctx.home,
+        &c.ik_options(),
+        &mut q0,
+    );
+    c.q0 = Some(q0);
+    Some(ik_stage(
+        StageId::StartIk,
+        r.pos_err,
+        r.rot_err,
+        ik.endpoint_pos_m,
+        ik.endpoint_rot_rad,
+        0,
+    ))
+}
+
+/// End IK, warm from the start solution, then seeded restarts.
+fn stage_end_ik(c: &mut CandidateState<'_>, data: &mut Data) -> Option<StageResult> {
+    let ik = &c.ctx.settings.ik;
+    let n = c.tcp.len();
+    let q0 = c.q0.as_deref()?;
+    let base = c.ik_options();
+    let opts = IkOptions {
+        restarts: ik.end_restarts,
+        seed: base.seed ^ 0xE,
+        ..base
+    };
+    let mut qe = vec![0.0; c.ctx.model.dof()];
+    let r = robot::solve_into(c.ctx.model, data, &c.tcp[n - 1], q0, &opts, &mut qe);
+    Some(ik_stage(
+        StageId::EndIk,
+        r.pos_err,
+        r.rot_err,
+        ik.endpoint_pos_m,
+        ik.endpoint_rot_rad,
+        n - 1,
+    ))
+}
+
+/// Sequential IK from the start solution, each waypoint warm from the previous accepted one.
+fn stage_full_ik(c: &mut CandidateState<'_>, data: &mut Data) -> Option<StageResult> {
+    let n = c.tcp.len();
+    let seq_opts = c.seq_options();
+    let q0 = c.q0.as_deref()?;
+    let seq = robot::solve_sequence(c.ctx.model, data, &c.tcp, q0, &seq_opts, !c.all_stages);
+    let tol = |t: usize| robot::sequential::acceptance(&seq_opts, t, n);
+    let r = match seq.first_failure {
+        Some(t) => {
+            let (tp, tr) = tol(t);
+            ik_stage(StageId::FullIk, seq.pos_err[t], seq.rot_err[t], tp, tr, t)
+        }
+        None => {
+            let (t, _) = argmax(&seq.pos_err);
+            pass(
+                StageId::FullIk,
+                seq.pos_err[t],
+                tol(t).0,
+                Some(t),
+                "IK position residual (m) <= tolerance",
+            )
+        }
+    };
+    let solved = seq.q.len().max(1) as f64;
+    let f = &mut c.trace.features;
+    f.ik_residual_ratio = Some(
+        (0..seq.q.len())
+            .map(|t| {
+                let (tp, tr) = tol(t);
+                (seq.pos_err[t] / tp).max(seq.rot_err[t] / tr)
+            })
+            .sum::<f64>()
+            / solved,
+    );
+    f.ik_residual_sum = Some(
+        seq.pos_err
+            .iter()
+            .zip(&seq.rot_err)
+            .map(|(p, r)| p / c.ctx.settings.l0_m + r)
+            .sum(),
+    );
+    f.ik_capped_waypoints = Some(seq.capped.iter().filter(|&&x| x).count());
+    c.trace.ik_pos_err = seq.pos_err;
+    c.trace.ik_rot_err = seq.rot_err;
+    c.trace.joints = Some(seq.q);
+    Some(r)
+}
+
+fn stage_joint_limit(c: &mut CandidateState<'_>, _: &mut Data) -> Option<StageResult> {
+    if !c.ensure_margins() {
+        return None;
+    }
+    let eps_limit = c.ctx.settings.joint_limit_margin;
+    let m = &c.trace.limit_margin;
+    let (mt, mv) = argmin(m);
+    let q = "normalised joint-limit margin >= epsilon_limit";
+    Some(match m.iter().position(|&v| v < eps_limit) {
+        Some(t) => fail(StageId::JointLimit, m[t], eps_limit, Some(t), q),
+        None => pass(StageId::JointLimit, mv, eps_limit, Some(mt), q),
+    })
+}
+
+fn stage_continuity(c: &mut CandidateState<'_>, _: &mut Data) -> Option<StageResult> {
+    if !c.ensure_steps() {
+        return None;
+    }
+    let max = c.ctx.settings.continuity_max_step_rad;
+    let steps = c.steps.as_deref().unwrap_or_default();
+    let (st, sv) = steps
+        .iter()
+        .copied()
+        .enumerate()
+        .fold((0, 0.0_f64), |a, (t, v)| if v > a.1 { (t, v) } else { a });
+    let q = "joint step norm (rad) <= epsilon_dq";
+    Some(match steps.iter().position(|&d| d > max) {
+        Some(t) => fail(StageId::Continuity, steps[t], max, Some(t + 1), q),
+        None => pass(StageId::Continuity, sv, max, Some(st + 1), q),
+    })
+}
+
+fn stage_singularity(c: &mut CandidateState<'_>, data: &mut Data) -> Option<StageResult> {
+    if !c.ensure_conditioning(data) {
+        return None;
+    }
+    let s = c.ctx.settings;
+    let (sig, kap) = (&c.trace.sigma_min, &c.trace.kappa);
+    let (smt, smv) = argmin(sig);
+    let bad_sigma = sig.iter().position(|&v| v < s.sigma_min_safe);
+    let bad_kappa = kap.iter().position(|&v| v > s.kappa_safe);
+    Some(match (bad_sigma, bad_kappa) {
+        (Some(a), b) if b.is_none_or(|b| a <= b) => fail(
+            StageId::Singularity,
+            sig[a],
+            s.sigma_min_safe,
+            Some(a),
+            "sigma_min(J_s) >= sigma_safe",
+        ),
+        (_, Some(b)) => fail(
+            StageId::Singularity,
+            kap[b],
+            s.kappa_safe,
+            Some(b),
+            "kappa(J_s) <= kappa_safe",
+        ),
+        _ => pass(
+            StageId::Singularity,
+            smv,
+            s.sigma_min_safe,
+            Some(smt),
+            "sigma_min(J_s) >= sigma_safe",
+        ),
+    })
+}
+
+fn stage_joint_speed(c: &mut CandidateState<'_>, _: &mut Data) -> Option<StageResult> {
+    if !c.ensure_steps() {
+        return None;
+    }
+    let limit = c.ctx.settings.joint_speed_fraction;
+    let peak = c.trace.features.peak_speed_ratio.unwrap_or(0.0);
+    let q = "peak joint speed / URDF velocity limit <= fraction";
+    Some(if peak > limit {
+        fail(StageId::JointSpeed, peak, limit, None, q)
+    } else {
+        pass(StageId::JointSpeed, peak, limit, None, q)
+    })
+}
+
+/// Evaluates one candidate through the gate ([`stage_order`]). With `all_stages`, every stage
+/// runs even after a failure (IK then continues with best-effort solutions); otherwise the
+/// candidate stops at its first failed stage (the paper's hierarchy). The per-waypoint
+/// metrics (margins, steps, conditioning) are filled in for every complete joint trajectory.
 pub fn evaluate(
     ctx: &GateContext<'_>,
     data: &mut Data,
@@ -263,11 +634,8 @@ pub fn evaluate(
     all_stages: bool,
     clock: &mut StageClock,
 ) -> CandidateTrace {
-    let s = ctx.settings;
-    let model = ctx.model;
-    let n = ctx.object.len();
     let tcp = clock.time("fuse", || super::fuse::fuse(ctx.object, &grasp.pose));
-    let mut c = CandidateTrace {
+    let trace = CandidateTrace {
         id,
         confidence: grasp.confidence,
         source_id: grasp.source_id.clone(),
@@ -286,8 +654,20 @@ pub fn evaluate(
         score: None,
         score_terms: None,
     };
-    // Records a stage; returns true when evaluation should go on.
-    let record = |c: &mut CandidateTrace, r: StageResult| -> bool {
+    let mut st = CandidateState {
+        ctx,
+        id,
+        tcp,
+        all_stages,
+        q0: None,
+        steps: None,
+        trace,
+    };
+    for (stage, f) in stage_order(ctx.settings) {
+        let Some(r) = clock.time(stage.as_str(), || f(&mut st, data)) else {
+            break;
+        };
+        let c = &mut st.trace;
         let ok = r.passed;
         if !ok {
             if c.verdict.passed() {
@@ -302,279 +682,12 @@ pub fn evaluate(
             c.failures.push(r.clone());
         }
         c.stages.push(r);
-        ok || all_stages
-    };
-
-    let r = clock.time("workspace", || workspace_stage(ctx, &tcp));
-    if !record(&mut c, r) {
-        return c;
-    }
-    let (r, ll) = clock.time("qgmm", || qgmm_stage(ctx, &tcp));
-    c.features.mean_log_likelihood = Some(ll.iter().sum::<f64>() / ll.len() as f64);
-    c.log_likelihood = ll;
-    if !record(&mut c, r) {
-        return c;
-    }
-
-    // IK: start from home with restarts, end warm from the start solution, then sequential.
-    let ik = &s.ik;
-    let base = IkOptions {
-        tol_pos_m: ik.tight_pos_m,
-        tol_rot_rad: ik.tight_rot_rad,
-        max_iters: ik.max_iters,
-        restarts: ik.start_restarts,
-        seed: candidate_seed(s, id),
-        l0_m: s.l0_m,
-        ..IkOptions::default()
-    };
-    let mut q0 = vec![0.0; model.dof()];
-    let rs = clock.time("start_ik", || {
-        robot::solve_into(model, data, &tcp[0], &ctx.home, &base, &mut q0)
-    });
-    let r = ik_stage(
-        StageId::StartIk,
-        rs.pos_err,
-        rs.rot_err,
-        ik.endpoint_pos_m,
-        ik.endpoint_rot_rad,
-        0,
-    );
-    if !record(&mut c, r) {
-        return c;
-    }
-    let mut qe = vec![0.0; model.dof()];
-    let end_opts = IkOptions {
-        restarts: ik.end_restarts,
-        seed: base.seed ^ 0xE,
-        ..base
-    };
-    let re = clock.time("end_ik", || {
-        robot::solve_into(model, data, &tcp[n - 1], &q0, &end_opts, &mut qe)
-    });
-    let r = ik_stage(
-        StageId::EndIk,
-        re.pos_err,
-        re.rot_err,
-        ik.endpoint_pos_m,
-        ik.endpoint_rot_rad,
-        n - 1,
-    );
-    if !record(&mut c, r) {
-        return c;
-    }
-    let seq_opts = SeqOptions {
-        ik: IkOptions {
-            max_iters: ik.sequential_max_iters,
-            restarts: 0,
-            ..base
-        },
-        endpoint_pos_m: ik.endpoint_pos_m,
-        endpoint_rot_rad: ik.endpoint_rot_rad,
-        intermediate_pos_m: ik.intermediate_pos_m,
-        intermediate_rot_rad: ik.intermediate_rot_rad,
-    };
-    let seq = clock.time("full_ik", || {
-        robot::solve_sequence(model, data, &tcp, &q0, &seq_opts, !all_stages)
-    });
-    let r = match seq.first_failure {
-        Some(t) => {
-            let (tp, tr) = robot::sequential::acceptance(&seq_opts, t, n);
-            ik_stage(StageId::FullIk, seq.pos_err[t], seq.rot_err[t], tp, tr, t)
-        }
-        None => {
-            let (t, _) =
-                seq.pos_err
-                    .iter()
-                    .enumerate()
-                    .fold(
-                        (0, f64::NEG_INFINITY),
-                        |a, (t, &v)| if v > a.1 { (t, v) } else { a },
-                    );
-            pass(
-                StageId::FullIk,
-                seq.pos_err[t],
-                robot::sequential::acceptance(&seq_opts, t, n).0,
-                Some(t),
-                "IK position residual (m) <= tolerance",
-            )
-        }
-    };
-    let ratio: f64 = (0..seq.q.len())
-        .map(|t| {
-            let (tp, tr) = robot::sequential::acceptance(&seq_opts, t, n);
-            (seq.pos_err[t] / tp).max(seq.rot_err[t] / tr)
-        })
-        .sum::<f64>()
-        / seq.q.len().max(1) as f64;
-    c.features.ik_residual_ratio = Some(ratio);
-    c.features.ik_residual_sum = Some(
-        seq.pos_err
-            .iter()
-            .zip(&seq.rot_err)
-            .map(|(p, r)| p / s.l0_m + r)
-            .sum(),
-    );
-    c.ik_pos_err = seq.pos_err.clone();
-    c.ik_rot_err = seq.rot_err.clone();
-    let complete = seq.q.len() == n;
-    c.joints = Some(seq.q);
-    if !record(&mut c, r) || !complete {
-        return c;
-    }
-    let joints = c.joints.clone().unwrap_or_default();
-
-    // Per-frame metrics: joint-limit margin, conditioning.
-    clock.time("joint_limit", || {
-        c.limit_margin = joints
-            .iter()
-            .map(|q| robot::joint_limit_margin(model, q, s.eps))
-            .collect();
-    });
-    let (mt, mv) =
-        c.limit_margin
-            .iter()
-            .copied()
-            .enumerate()
-            .fold(
-                (0, f64::INFINITY),
-                |a, (t, v)| if v < a.1 { (t, v) } else { a },
-            );
-    c.features.min_limit_margin = Some(mv);
-    let ql = "normalised joint-limit margin >= epsilon_limit";
-    let r = match c
-        .limit_margin
-        .iter()
-        .position(|&m| m < s.joint_limit_margin)
-    {
-        Some(t) => fail(
-            StageId::JointLimit,
-            c.limit_margin[t],
-            s.joint_limit_margin,
-            Some(t),
-            ql,
-        ),
-        None => pass(StageId::JointLimit, mv, s.joint_limit_margin, Some(mt), ql),
-    };
-    let go_on = record(&mut c, r);
-
-    let steps: Vec<f64> = joints
-        .windows(2)
-        .map(|w| wrapped_step(model, &w[0], &w[1]))
-        .collect();
-    let (st, sv) = steps
-        .iter()
-        .copied()
-        .enumerate()
-        .fold((0, 0.0_f64), |a, (t, v)| if v > a.1 { (t, v) } else { a });
-    c.features.max_joint_step = Some(sv);
-    // Peak joint speed against the URDF velocity limits (diagnostic column).
-    let mut peak = (0.0_f64, 0usize);
-    for (t, w) in joints.windows(2).enumerate() {
-        let dt = ctx.times[t + 1] - ctx.times[t];
-        for (j, joint) in model.joints.iter().enumerate() {
-            let d = if joint.wraps() {
-                crate::math::wrap_angle(w[1][j] - w[0][j])
-            } else {
-                w[1][j] - w[0][j]
-            };
-            let ratio = d.abs() / dt / joint.velocity;
-            if ratio > peak.0 {
-                peak = (ratio, j);
-            }
+        if !ok && !all_stages {
+            break;
         }
     }
-    c.features.peak_speed_ratio = Some(peak.0);
-    c.features.peak_speed_joint = Some(model.joints[peak.1].name.clone());
-
-    let go_on = go_on && {
-        let qc = "joint step norm (rad) <= epsilon_dq";
-        let r = clock.time("continuity", || {
-            match steps.iter().position(|&d| d > s.continuity_max_step_rad) {
-                Some(t) => fail(
-                    StageId::Continuity,
-                    steps[t],
-                    s.continuity_max_step_rad,
-                    Some(t + 1),
-                    qc,
-                ),
-                None => pass(
-                    StageId::Continuity,
-                    sv,
-                    s.continuity_max_step_rad,
-                    Some(st + 1),
-                    qc,
-                ),
-            }
-        });
-        record(&mut c, r)
-    };
-    // Conditioning along the trajectory (always computed once the joint trajectory is
-    // complete: the singularity map shows every candidate that has one).
-    clock.time("singularity", || {
-        for q in &joints {
-            robot::jacobian(model, data, q);
-            let k = robot::conditioning(data, s.l0_m);
-            c.sigma_min.push(k.sigma_min);
-            c.kappa.push(k.kappa);
-        }
-    });
-    let (smt, smv) =
-        c.sigma_min
-            .iter()
-            .copied()
-            .enumerate()
-            .fold(
-                (0, f64::INFINITY),
-                |a, (t, v)| if v < a.1 { (t, v) } else { a },
-            );
-    let (_, kv) = c
-        .kappa
-        .iter()
-        .copied()
-        .enumerate()
-        .fold((0, 0.0_f64), |a, (t, v)| if v > a.1 { (t, v) } else { a });
-    c.features.worst_sigma_min = Some(smv);
-    c.features.worst_kappa = Some(kv);
-    if !go_on {
-        return c;
-    }
-    let bad_sigma = c.sigma_min.iter().position(|&v| v < s.sigma_min_safe);
-    let bad_kappa = c.kappa.iter().position(|&v| v > s.kappa_safe);
-    let r = match (bad_sigma, bad_kappa) {
-        (Some(a), b) if b.is_none_or(|b| a <= b) => fail(
-            StageId::Singularity,
-            c.sigma_min[a],
-            s.sigma_min_safe,
-            Some(a),
-            "sigma_min(J_s) >= sigma_safe",
-        ),
-        (_, Some(b)) => fail(
-            StageId::Singularity,
-            c.kappa[b],
-            s.kappa_safe,
-            Some(b),
-            "kappa(J_s) <= kappa_safe",
-        ),
-        _ => pass(
-            StageId::Singularity,
-            smv,
-            s.sigma_min_safe,
-            Some(smt),
-            "sigma_min(J_s) >= sigma_safe",
-        ),
-    };
-    if !record(&mut c, r) {
-        return c;
-    }
-    if s.joint_speed_stage {
-        let limit = s.joint_speed_fraction;
-        let q = "peak joint speed / URDF velocity limit <= fraction";
-        let r = if peak.0 > limit {
-            fail(StageId::JointSpeed, peak.0, limit, None, q)
-        } else {
-            pass(StageId::JointSpeed, peak.0, limit, None, q)
-        };
-        record(&mut c, r);
-    }
-    c
+    clock.time("joint_limit", || st.ensure_margins());
+    clock.time("continuity", || st.ensure_steps());
+    clock.time("singularity", || st.ensure_conditioning(data));
+    st.trace
 }

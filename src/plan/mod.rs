@@ -15,7 +15,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 pub use gate::{GateContext, Shell, StageClock};
-pub use settings::Settings;
+pub use settings::{Home, Settings};
 pub use trace::{CandidateTrace, Method, StageId, Trace, Verdict};
 
 use crate::reach::Gmm;
@@ -26,9 +26,20 @@ use crate::{Error, Result};
 /// The QGMM model for a robot: `settings.qgmm_model` when given, else the shipped model of a
 /// shipped robot. A model trained for another robot, tip or TCP is refused naming both.
 pub fn load_qgmm(model: &Model, settings: &Settings) -> Result<(crate::reach::QgmmFile, Gmm)> {
+    load_qgmm_named(model, settings, "settings")
+}
+
+/// [`load_qgmm`], naming `settings_src` (the settings file) when the model file it names is
+/// missing or invalid.
+pub fn load_qgmm_named(
+    model: &Model,
+    settings: &Settings,
+    settings_src: &str,
+) -> Result<(crate::reach::QgmmFile, Gmm)> {
     let (file, gmm, src) = match &settings.qgmm_model {
         Some(p) => {
-            let (f, g) = crate::reach::QgmmFile::load(std::path::Path::new(p))?;
+            let (f, g) = crate::reach::QgmmFile::load(std::path::Path::new(p))
+                .map_err(|e| Error::invalid(settings_src, "qgmm_model", format!("\"{p}\": {e}")))?;
             (f, g, p.clone())
         }
         None => match crate::reach::shipped_model(&model.origin) {
@@ -128,21 +139,7 @@ impl Planner<'_> {
         let start = Instant::now();
         let s = self.settings;
         let model = self.model;
-        let home = match &s.ik.home {
-            Some(h) if h.len() == model.dof() => h.clone(),
-            Some(h) => {
-                return Err(Error::invalid(
-                    "settings",
-                    "ik.home",
-                    format!(
-                        "has {} values, the robot has {} joints",
-                        h.len(),
-                        model.dof()
-                    ),
-                ));
-            }
-            None => model.mid_configuration(),
-        };
+        let home = s.ik.home.resolve(model, "settings")?;
         let shell = self.shell;
         let table_z = s.table_z.unwrap_or(scene.file.table_z);
         let tau = s.qgmm_threshold.unwrap_or(self.model_threshold);

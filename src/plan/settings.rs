@@ -3,9 +3,112 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The configuration that seeds the start IK (`ik.home`).
+///
+/// In a settings or session file: `"auto"` (the default since session schema 2), `null` (the
+/// middle of the joint limits: the default of session schema 1, kept so that old sessions replay
+/// as they were recorded), or an array with one value per joint.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub enum Home {
+    /// [`crate::robot::auto_home`]: the most dexterous of a seeded set of configurations near
+    /// the middle of the limits (never a singular configuration).
+    #[default]
+    Auto,
+    /// The middle of the joint limits (for the RM75, q = 0: the arm straight up, singular).
+    Middle,
+    /// Explicit joint values.
+    Joints(Vec<f64>),
+}
+
+impl Serialize for Home {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Self::Auto => s.serialize_str("auto"),
+            Self::Middle => s.serialize_none(),
+            Self::Joints(q) => q.serialize(s),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Home {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Home;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(r#""auto", null (middle of the limits) or an array of joint values"#)
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Home, E> {
+                if v == "auto" {
+                    Ok(Home::Auto)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+            fn visit_unit<E: serde::de::Error>(self) -> Result<Home, E> {
+                Ok(Home::Middle)
+            }
+            fn visit_none<E: serde::de::Error>(self) -> Result<Home, E> {
+                Ok(Home::Middle)
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut a: A) -> Result<Home, A::Error> {
+                let mut q = Vec::new();
+                while let Some(v) = a.next_element::<f64>()? {
+                    if q.len() >= crate::limits::MAX_JOINTS {
+                        return Err(serde::de::Error::custom(format!(
+                            "more than {} joint values",
+                            crate::limits::MAX_JOINTS
+                        )));
+                    }
+                    q.push(v);
+                }
+                Ok(Home::Joints(q))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl Home {
+    /// The seed configuration for `model`, or an error naming `ik.home` when an explicit
+    /// value has the wrong length, is not finite or lies outside the limits.
+    pub fn resolve(&self, model: &crate::robot::Model, src: &str) -> crate::Result<Vec<f64>> {
+        match self {
+            Self::Auto => Ok(crate::robot::auto_home(model).to_vec()),
+            Self::Middle => Ok(model.mid_configuration()),
+            Self::Joints(h) => {
+                if h.len() != model.dof() {
+                    return Err(crate::Error::invalid(
+                        src,
+                        "ik.home",
+                        format!(
+                            "has {} values, the robot has {} joints",
+                            h.len(),
+                            model.dof()
+                        ),
+                    ));
+                }
+                for (i, (v, j)) in h.iter().zip(&model.joints).enumerate() {
+                    if !v.is_finite() || (!j.wraps() && !(j.lower..=j.upper).contains(v)) {
+                        return Err(crate::Error::invalid(
+                            src,
+                            format!("ik.home[{i}]"),
+                            format!(
+                                "{v} is not within the limits [{}, {}] of joint {}",
+                                j.lower, j.upper, j.name
+                            ),
+                        ));
+                    }
+                }
+                Ok(h.clone())
+            }
+        }
+    }
+}
+
 /// IK seeding protocol (verdicts depend on it, so it is part of the settings).
 ///
-/// The start waypoint is solved from `home` (default: the middle of the joint limits) and then,
+/// The start waypoint is solved from `home` (default `"auto"`, see [`Home`]) and then,
 /// if that fails, from `start_restarts` seeded random configurations (seed = `seed` + candidate
 /// id). The end waypoint is solved warm from the start solution, then with `end_restarts`
 /// restarts. The full trajectory is solved sequentially from the start solution, each waypoint
@@ -13,8 +116,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct IkSettings {
-    /// Home configuration (one value per joint), or `None` for the middle of the limits.
-    pub home: Option<Vec<f64>>,
+    /// Home configuration: `"auto"`, `null` (middle of the limits) or one value per joint.
+    pub home: Home,
     /// Random restarts for the start waypoint.
     pub start_restarts: usize,
     /// Random restarts for the end waypoint.
@@ -35,22 +138,32 @@ pub struct IkSettings {
     pub intermediate_pos_m: f64,
     /// Acceptance at intermediate waypoints: rotation (rad) (paper: 0.50).
     pub intermediate_rot_rad: f64,
+    /// Normalised joint-limit distance below which the IK's null-space term pushes a joint back
+    /// towards the interior (0 disables redundancy resolution).
+    pub limit_zone: f64,
+    /// Gain of the null-space limit-avoidance term, in (0, 1].
+    pub limit_gain: f64,
+    /// Iterations after convergence that the null-space term may use per solve.
+    pub limit_iters: usize,
 }
 
 impl Default for IkSettings {
     fn default() -> Self {
         Self {
-            home: None,
+            home: Home::Auto,
             start_restarts: 12,
             end_restarts: 6,
             max_iters: 60,
-            sequential_max_iters: 30,
+            sequential_max_iters: crate::robot::SEQUENTIAL_MAX_ITERS,
             tight_pos_m: 1e-5,
             tight_rot_rad: 1e-4,
             endpoint_pos_m: 0.020,
             endpoint_rot_rad: 0.25,
             intermediate_pos_m: 0.050,
             intermediate_rot_rad: 0.50,
+            limit_zone: crate::robot::LIMIT_ZONE,
+            limit_gain: 0.5,
+            limit_iters: 12,
         }
     }
 }
@@ -173,59 +286,148 @@ impl Default for Settings {
 impl Settings {
     /// Parses a settings file (any subset of fields); unknown keys are errors naming the path.
     pub fn parse(text: &str, src: &str) -> crate::Result<Self> {
-        let de = &mut serde_json::Deserializer::from_str(text);
-        let s: Self = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            crate::Error::invalid(src, path, e.into_inner().to_string())
-        })?;
+        let s: Self = crate::io::parse_json(text, src)?;
         s.validate(src)?;
         Ok(s)
     }
 
-    /// Range checks.
+    /// Range checks of every setting (README "Settings: ranges"): finiteness, signs,
+    /// orderings, and the limits on counts ([`crate::limits`]). Errors name `src` and the key.
     pub fn validate(&self, src: &str) -> crate::Result<()> {
+        use crate::limits::{MAX_IK_ITERS, MAX_REACH_SAMPLES, MAX_RESTARTS};
+        let bad = |name: &str, msg: String| Err(crate::Error::invalid(src, name, msg));
         let pos = |name: &str, v: f64| -> crate::Result<()> {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(crate::Error::invalid(
-                    src,
-                    name,
-                    format!("{v} must be a positive finite number"),
-                ))
+                bad(name, format!("{v} must be a positive finite number"))
             }
         };
-        pos("continuity_max_step_rad", self.continuity_max_step_rad)?;
-        pos("kappa_safe", self.kappa_safe)?;
-        pos("l0_m", self.l0_m)?;
-        pos("ik.endpoint_pos_m", self.ik.endpoint_pos_m)?;
-        pos("ik.endpoint_rot_rad", self.ik.endpoint_rot_rad)?;
-        pos("ik.intermediate_pos_m", self.ik.intermediate_pos_m)?;
-        pos("ik.intermediate_rot_rad", self.ik.intermediate_rot_rad)?;
-        pos("ik.tight_pos_m", self.ik.tight_pos_m)?;
-        pos("ik.tight_rot_rad", self.ik.tight_rot_rad)?;
-        pos("joint_speed_fraction", self.joint_speed_fraction)?;
-        for (n, v) in [
-            ("sigma_min_safe", self.sigma_min_safe),
-            ("joint_limit_margin", self.joint_limit_margin),
-            ("eps", self.eps),
-        ] {
-            if !v.is_finite() || v < 0.0 {
-                return Err(crate::Error::invalid(
-                    src,
-                    n,
-                    format!("{v} must be a non-negative finite number"),
-                ));
+        let nonneg = |name: &str, v: f64| -> crate::Result<()> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                bad(name, format!("{v} must be a non-negative finite number"))
             }
+        };
+        let within = |name: &str, v: f64, lo: f64, hi: f64| -> crate::Result<()> {
+            if v.is_finite() && (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                bad(name, format!("{v} is not within [{lo}, {hi}]"))
+            }
+        };
+        let count = |name: &str, v: usize, lo: usize, hi: usize| -> crate::Result<()> {
+            if (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                bad(name, format!("{v} is not within {lo}..={hi}"))
+            }
+        };
+        if let Some(z) = self.table_z
+            && !z.is_finite()
+        {
+            return bad("table_z", format!("{z} is not finite"));
         }
+        let ws = &self.workspace;
+        nonneg("workspace.reach_margin_m", ws.reach_margin_m)?;
+        nonneg(
+            "workspace.base_cylinder_radius_m",
+            ws.base_cylinder_radius_m,
+        )?;
+        count(
+            "workspace.reach_samples",
+            ws.reach_samples,
+            1,
+            MAX_REACH_SAMPLES,
+        )?;
         if let Some(t) = self.qgmm_threshold
             && !t.is_finite()
         {
-            return Err(crate::Error::invalid(
-                src,
-                "qgmm_threshold",
-                format!("{t} is not finite"),
-            ));
+            return bad("qgmm_threshold", format!("{t} is not finite"));
+        }
+        if let Some(p) = &self.qgmm_model
+            && p.is_empty()
+        {
+            return bad("qgmm_model", "is an empty path".into());
+        }
+        let ik = &self.ik;
+        count("ik.start_restarts", ik.start_restarts, 0, MAX_RESTARTS)?;
+        count("ik.end_restarts", ik.end_restarts, 0, MAX_RESTARTS)?;
+        count("ik.max_iters", ik.max_iters, 1, MAX_IK_ITERS)?;
+        count(
+            "ik.sequential_max_iters",
+            ik.sequential_max_iters,
+            1,
+            MAX_IK_ITERS,
+        )?;
+        count("ik.limit_iters", ik.limit_iters, 0, MAX_IK_ITERS)?;
+        pos("ik.tight_pos_m", ik.tight_pos_m)?;
+        pos("ik.tight_rot_rad", ik.tight_rot_rad)?;
+        pos("ik.endpoint_pos_m", ik.endpoint_pos_m)?;
+        pos("ik.endpoint_rot_rad", ik.endpoint_rot_rad)?;
+        pos("ik.intermediate_pos_m", ik.intermediate_pos_m)?;
+        pos("ik.intermediate_rot_rad", ik.intermediate_rot_rad)?;
+        for (name, tight, accept) in [
+            ("ik.endpoint_pos_m", ik.tight_pos_m, ik.endpoint_pos_m),
+            (
+                "ik.intermediate_pos_m",
+                ik.tight_pos_m,
+                ik.intermediate_pos_m,
+            ),
+            ("ik.endpoint_rot_rad", ik.tight_rot_rad, ik.endpoint_rot_rad),
+            (
+                "ik.intermediate_rot_rad",
+                ik.tight_rot_rad,
+                ik.intermediate_rot_rad,
+            ),
+        ] {
+            if accept < tight {
+                return bad(
+                    name,
+                    format!("{accept} is below the solver's tight tolerance {tight}"),
+                );
+            }
+        }
+        within("ik.limit_zone", ik.limit_zone, 0.0, 0.5)?;
+        within("ik.limit_gain", ik.limit_gain, 0.0, 1.0)?;
+        if let Home::Joints(q) = &ik.home
+            && let Some(i) = q.iter().position(|v| !v.is_finite())
+        {
+            return bad(&format!("ik.home[{i}]"), format!("{} is not finite", q[i]));
+        }
+        within("joint_limit_margin", self.joint_limit_margin, 0.0, 0.5)?;
+        pos("continuity_max_step_rad", self.continuity_max_step_rad)?;
+        nonneg("sigma_min_safe", self.sigma_min_safe)?;
+        if !(self.kappa_safe.is_finite() && self.kappa_safe >= 1.0) {
+            return bad(
+                "kappa_safe",
+                format!(
+                    "{} must be a finite number >= 1 (κ >= 1 always)",
+                    self.kappa_safe
+                ),
+            );
+        }
+        pos("l0_m", self.l0_m)?;
+        within("eps", self.eps, 0.0, 1e-3)?;
+        pos("joint_speed_fraction", self.joint_speed_fraction)?;
+        let w = &self.weights;
+        let ws_all = [
+            ("weights.grasp", w.grasp),
+            ("weights.reach", w.reach),
+            ("weights.ik", w.ik),
+            ("weights.margin", w.margin),
+            ("weights.continuity", w.continuity),
+            ("weights.manipulability", w.manipulability),
+        ];
+        for (n, v) in ws_all {
+            nonneg(n, v)?;
+        }
+        if ws_all.iter().all(|(_, v)| *v == 0.0) {
+            return bad(
+                "weights",
+                "every weight is 0: the score would rank nothing".into(),
+            );
         }
         Ok(())
     }

@@ -161,6 +161,10 @@ pub struct Features {
     pub peak_speed_ratio: Option<f64>,
     /// The joint with the peak speed.
     pub peak_speed_joint: Option<String>,
+    /// Waypoints of the sequential IK that stopped at the iteration cap (neither converged nor
+    /// stationary).
+    #[serde(default)]
+    pub ik_capped_waypoints: Option<usize>,
 }
 
 /// Everything about one grasp candidate.

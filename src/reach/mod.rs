@@ -21,7 +21,7 @@ mod train;
 
 pub use em::{EmOptions, TrainReport, fit};
 pub use model::{Gmm, QgmmFile, QgmmMeta, canonical_pose_row, shipped_model};
-pub use sampling::{SampleOptions, sample_tcp_poses};
+pub use sampling::{SampleOptions, sample_tcp_poses, try_sample_tcp_poses};
 pub use train::{TrainOptions, percentile, train};
 
 /// Dimension of a pose row `[px, py, pz, qx, qy, qz, qw]`.

@@ -429,13 +429,7 @@ impl QgmmFile {
 
     /// Parses and validates a model file's text; errors name `source` and the field.
     pub fn parse(text: &str, source: &str) -> Result<(Self, Gmm)> {
-        let f: Self = serde_json::from_str(text).map_err(|e| {
-            Error::invalid(
-                source,
-                format!("line {} column {}", e.line(), e.column()),
-                e.to_string(),
-            )
-        })?;
+        let f: Self = crate::io::parse_json(text, source)?;
         let gmm = f.validate(source)?;
         Ok((f, gmm))
     }
@@ -458,6 +452,15 @@ impl QgmmFile {
         let k = self.weights.len();
         if k == 0 {
             return Err(bad("weights".into(), "is empty".into()));
+        }
+        if k > 2 * crate::limits::MAX_QGMM_COMPONENTS {
+            return Err(bad(
+                "weights".into(),
+                format!(
+                    "has {k} Gaussians, more than the limit of {}",
+                    2 * crate::limits::MAX_QGMM_COMPONENTS
+                ),
+            ));
         }
         if self.means.len() != k {
             return Err(bad(

@@ -6,6 +6,7 @@ use rand::SeedableRng as _;
 use rayon::prelude::*;
 
 use super::Row;
+use crate::limits::MAX_SAMPLER_MISSES;
 use crate::math::quat;
 use crate::robot::{self, Data, Model};
 
@@ -25,9 +26,39 @@ pub struct SampleOptions {
 const CHUNK: usize = 2048;
 
 /// Samples `count` table-filtered TCP poses as rows `[p, q]`. The quaternion of each row has a
-/// sign drawn at random (see the module docs on the double cover).
+/// sign drawn at random (see the module docs on the double cover). Gives up early — returning
+/// fewer rows — when no pose lies above the table after [`MAX_SAMPLER_MISSES`] draws, or
+/// after `64 · count + MAX_SAMPLER_MISSES` draws in all; [`try_sample_tcp_poses`] makes that an
+/// error.
 pub fn sample_tcp_poses(model: &Model, opts: &SampleOptions) -> Vec<Row> {
-    let mut out: Vec<Row> = Vec::with_capacity(opts.count);
+    sample(model, opts).0
+}
+
+/// [`sample_tcp_poses`], refusing (naming `table_z`) when the table leaves too few poses.
+pub fn try_sample_tcp_poses(model: &Model, opts: &SampleOptions) -> crate::Result<Vec<Row>> {
+    let (rows, drawn) = sample(model, opts);
+    if rows.len() < opts.count {
+        return Err(crate::Error::invalid(
+            "qgmm sampling",
+            "table_z",
+            format!(
+                "only {} of {} poses lie above the table plane z = {} after {drawn} configurations: nothing (or too little) of the robot reaches above it",
+                rows.len(),
+                opts.count,
+                opts.table_z
+            ),
+        ));
+    }
+    Ok(rows)
+}
+
+fn sample(model: &Model, opts: &SampleOptions) -> (Vec<Row>, usize) {
+    let cap = opts
+        .count
+        .saturating_mul(64)
+        .saturating_add(MAX_SAMPLER_MISSES);
+    let mut drawn = 0usize;
+    let mut out: Vec<Row> = Vec::with_capacity(opts.count.min(1 << 24));
     let mut next_chunk: u64 = 0;
     let batch = 32;
     while out.len() < opts.count {
@@ -56,13 +87,14 @@ pub fn sample_tcp_poses(model: &Model, opts: &SampleOptions) -> Vec<Row> {
             })
             .collect();
         next_chunk += batch;
+        drawn = drawn.saturating_add(batch as usize * CHUNK);
         for c in chunks {
             out.extend(c);
         }
-        if next_chunk > 1 << 24 {
+        if (out.is_empty() && drawn >= MAX_SAMPLER_MISSES) || drawn >= cap {
             break; // the table removes (nearly) everything; return what there is
         }
     }
     out.truncate(opts.count);
-    out
+    (out, drawn)
 }

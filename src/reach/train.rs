@@ -2,7 +2,7 @@
 
 use super::em::{EmOptions, fit};
 use super::model::{QgmmFile, QgmmMeta};
-use super::sampling::{SampleOptions, sample_tcp_poses};
+use super::sampling::{SampleOptions, try_sample_tcp_poses};
 use super::{Gmm, Row};
 use crate::Result;
 use crate::robot::Model;
@@ -44,7 +44,7 @@ pub fn train(
     progress: impl FnMut(usize, f64),
 ) -> Result<(QgmmFile, Gmm, Vec<Row>)> {
     let start = std::time::Instant::now();
-    let samples = sample_tcp_poses(
+    let samples = try_sample_tcp_poses(
         model,
         &SampleOptions {
             count: opts.samples,
@@ -52,14 +52,14 @@ pub fn train(
             table_z: opts.table_z,
             stream: 0,
         },
-    );
+    )?;
     let em = EmOptions {
         seed: opts.seed,
         symmetric_quaternion: true,
         ..opts.em
     };
     let (gmm, report) = fit(&samples, &em, progress)?;
-    let held = sample_tcp_poses(
+    let held = try_sample_tcp_poses(
         model,
         &SampleOptions {
             count: opts.held_out,
@@ -67,7 +67,7 @@ pub fn train(
             table_z: opts.table_z,
             stream: 1,
         },
-    );
+    )?;
     let ll: Vec<f64> = {
         use rayon::prelude::*;
         held.par_iter()

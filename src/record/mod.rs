@@ -85,25 +85,17 @@ pub fn save_rrd(
         path: dir.clone(),
         source,
     })?;
-    let name = path
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out.rrd".into());
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let result = (|| -> Result<()> {
-        let rec = builder(trace, recording_id).save(&tmp).map_err(rr_err)?;
-        rec.set_log_time_enabled(false);
-        record(&rec, trace, robot)?;
-        rec.flush_blocking().map_err(rr_err)?;
-        drop(rec);
-        std::fs::rename(&tmp, path).map_err(|source| Error::Io {
-            action: "writing",
-            path: path.to_path_buf(),
-            source,
-        })
-    })();
-    if result.is_err() {
-        let _ignored = std::fs::remove_file(&tmp);
-    }
-    result
+    let tmp = crate::io::TempGuard::beside(path);
+    let rec = builder(trace, recording_id)
+        .save(tmp.path())
+        .map_err(rr_err)?;
+    rec.set_log_time_enabled(false);
+    record(&rec, trace, robot)?;
+    rec.flush_blocking().map_err(rr_err)?;
+    drop(rec);
+    std::fs::rename(tmp.path(), path).map_err(|source| Error::Io {
+        action: "writing",
+        path: path.to_path_buf(),
+        source,
+    })
 }

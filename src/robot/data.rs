@@ -17,6 +17,11 @@ pub struct Data {
     pub(crate) q: Vec<f64>,
     pub(crate) q_best: Vec<f64>,
     pub(crate) dq: Vec<f64>,
+    /// IK scratch: the trial configuration of a step, the secondary (null-space) joint velocity,
+    /// and the joints held at a limit for the current step.
+    pub(crate) q_trial: Vec<f64>,
+    pub(crate) z: Vec<f64>,
+    pub(crate) locked: Vec<bool>,
 }
 
 impl Data {
@@ -30,6 +35,9 @@ impl Data {
             q: vec![0.0; n],
             q_best: vec![0.0; n],
             dq: vec![0.0; n],
+            q_trial: vec![0.0; n],
+            z: vec![0.0; n],
+            locked: vec![false; n],
         }
     }
 

@@ -15,6 +15,11 @@ use super::kinematics::{fk, jacobian_columns};
 use super::model::Model;
 use crate::math::{Pose, Vec6, so3};
 
+/// Default normalised limit distance below which the null-space term acts: 2.5 times the
+/// gate's ε_limit (0.02), so that it acts before the gate's threshold is reached (for the
+/// RM75's joint 2, 0.23 rad from the limit) and costs nothing farther away.
+pub const LIMIT_ZONE: f64 = 0.05;
+
 /// IK settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -35,8 +40,19 @@ pub struct IkOptions {
     pub damping: f64,
     /// Error-dependent part: λ = `damping + damping_gain · ½‖e‖²` (scaled errors).
     pub damping_gain: f64,
-    /// An attempt is abandoned when its error has not halved in this many iterations.
+    /// An attempt is abandoned when its error has not halved in this many iterations; 0 never
+    /// abandons it (it then iterates to stationarity or the cap).
     pub stall_iters: usize,
+    /// Normalised distance to a joint limit (Eq. 10's margin) below which the null-space
+    /// secondary task pushes the joint back towards the interior; 0 disables it.
+    pub limit_zone: f64,
+    /// Gain of that secondary task (fraction of the zone depth corrected per iteration).
+    pub limit_gain: f64,
+    /// Iterations after convergence spent on the secondary task at most.
+    pub limit_iters: usize,
+    /// A converged attempt whose margin is below this (capped at `limit_zone`) does not end
+    /// the restarts while restarts remain.
+    pub restart_margin: f64,
 }
 
 impl Default for IkOptions {
@@ -51,6 +67,10 @@ impl Default for IkOptions {
             damping: 1e-6,
             damping_gain: 1.0,
             stall_iters: 12,
+            limit_zone: LIMIT_ZONE,
+            limit_gain: 0.5,
+            limit_iters: 12,
+            restart_margin: 0.0,
         }
     }
 }
@@ -68,6 +88,10 @@ pub struct IkReport {
     pub iterations: usize,
     /// Attempts made (1 = the seeded attempt only).
     pub attempts: usize,
+    /// The reported iterate's attempt stopped at the iteration cap (neither converged nor
+    /// stationary).
+    #[serde(default)]
+    pub capped: bool,
 }
 
 /// Full result of [`solve`].
@@ -88,12 +112,12 @@ fn residual(target: &Pose, cur: &Pose, l0: f64) -> (Vec6, f64, f64) {
     (e, ep.norm(), er.norm())
 }
 
-/// Solves `A x = b` in place for SPD `A` given by its lower triangle, by an LDLᵀ factorisation
-/// (no square roots; one reciprocal per pivot). Returns false when `A` is not positive definite.
+/// Factorises SPD `A` (lower triangle) in place as LDLᵀ (no square roots; one reciprocal per
+/// pivot), leaving unit-lower `L` below the diagonal and `D⁻¹` in `inv_d`. Returns false when
+/// `A` is not positive definite.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
-fn ldlt_solve6(a: &mut [[f64; 6]; 6], b: &mut [f64; 6]) -> bool {
-    let mut inv_d = [0.0; 6];
+fn ldlt_factor6(a: &mut [[f64; 6]; 6], inv_d: &mut [f64; 6]) -> bool {
     for j in 0..6 {
         // a[j][k] for k < j holds L[j][k] · D[k] until row j is finished.
         let mut d = a[j][j];
@@ -114,9 +138,13 @@ fn ldlt_solve6(a: &mut [[f64; 6]; 6], b: &mut [f64; 6]) -> bool {
             a[i][j] = s;
         }
     }
-    // a now holds L (unit lower, below the diagonal) after the loop above for rows < 6; the
-    // entries a[i][j] (i > j) written in the inner loop are (L D)[i][j] and were turned into
-    // L[i][j] when row i was processed.
+    true
+}
+
+/// Solves `A x = b` in place with the factors of [`ldlt_factor6`].
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn ldlt_solve_factored6(a: &[[f64; 6]; 6], inv_d: &[f64; 6], b: &mut [f64; 6]) {
     for i in 0..6 {
         let mut s = b[i];
         for k in 0..i {
@@ -134,86 +162,355 @@ fn ldlt_solve6(a: &mut [[f64; 6]; 6], b: &mut [f64; 6]) -> bool {
         }
         b[i] = s;
     }
+}
+
+/// Solves `A x = b` in place for SPD `A` given by its lower triangle. Returns false when `A`
+/// is not positive definite.
+#[cfg(test)]
+fn ldlt_solve6(a: &mut [[f64; 6]; 6], b: &mut [f64; 6]) -> bool {
+    let mut inv_d = [0.0; 6];
+    if !ldlt_factor6(a, &mut inv_d) {
+        return false;
+    }
+    ldlt_solve_factored6(a, &inv_d, b);
     true
 }
 
-/// One attempt from `data.q`; leaves the best configuration of this attempt in `data.q_best`
-/// and returns (report of that best, iterations used).
-fn attempt(
-    model: &Model,
-    data: &mut Data,
-    target: &Pose,
-    o: &IkOptions,
-) -> (bool, f64, f64, f64, usize) {
-    let n = model.dof();
+/// The secondary task of the redundancy resolution: a joint velocity `z` that pushes every
+/// bounded joint whose normalised distance to a limit is below `zone` back towards the
+/// interior, in proportion to how deep it sits in the zone. Returns the smallest normalised
+/// distance to a limit capped at `zone` (so iterates outside the zone compare equal) and
+/// whether any joint is inside the zone.
+#[inline]
+fn limit_push(model: &Model, q: &[f64], zone: f64, gain: f64, z: &mut [f64]) -> (f64, bool) {
+    let mut m = zone;
+    let mut any = false;
+    for ((zi, &qi), j) in z.iter_mut().zip(q).zip(&model.joints) {
+        *zi = 0.0;
+        let range = j.upper - j.lower;
+        if j.wraps() || range <= 0.0 {
+            continue;
+        }
+        let lo = (qi - j.lower) / range;
+        let hi = (j.upper - qi) / range;
+        if lo < zone {
+            any = true;
+            *zi = gain * (zone - lo) * range;
+        } else if hi < zone {
+            any = true;
+            *zi = -gain * (zone - hi) * range;
+        }
+        m = m.min(lo).min(hi);
+    }
+    (m.max(0.0), any)
+}
+
+/// One damped least-squares step into `data.dq` at the Jacobian held in `data`:
+/// `dq = J_sᵀ (J_s J_sᵀ + λI)⁻¹ e + (I − J_sᵀ (J_s J_sᵀ + λI)⁻¹ J_s) z`, with the columns of the
+/// joints in `data.locked` removed (they are held at a limit) and `z` (the secondary task in
+/// `data.z`) used only when `null`. Returns false when the system cannot be solved.
+#[inline]
+fn dls_step(data: &mut Data, e: &Vec6, lambda: f64, inv_l0: f64, null: bool) -> bool {
+    let mut a = [[0.0_f64; 6]; 6];
+    let mut v = [0.0_f64; 6];
+    for ((col, &lk), &zi) in data.jac.iter().zip(&data.locked).zip(&data.z) {
+        if lk {
+            continue;
+        }
+        let c = [
+            col[0] * inv_l0,
+            col[1] * inv_l0,
+            col[2] * inv_l0,
+            col[3],
+            col[4],
+            col[5],
+        ];
+        for r in 0..6 {
+            for k in 0..=r {
+                a[r][k] += c[r] * c[k];
+            }
+        }
+        if null {
+            for r in 0..6 {
+                v[r] += c[r] * zi;
+            }
+        }
+    }
+    for (r, row) in a.iter_mut().enumerate() {
+        row[r] += lambda;
+    }
+    let mut inv_d = [0.0; 6];
+    if !ldlt_factor6(&mut a, &mut inv_d) {
+        return false;
+    }
+    let mut y = [e[0], e[1], e[2], e[3], e[4], e[5]];
+    ldlt_solve_factored6(&a, &inv_d, &mut y);
+    if null {
+        ldlt_solve_factored6(&a, &inv_d, &mut v);
+    }
+    for (((d, col), &lk), &zi) in data
+        .dq
+        .iter_mut()
+        .zip(&data.jac)
+        .zip(&data.locked)
+        .zip(&data.z)
+    {
+        if lk {
+            *d = 0.0;
+            continue;
+        }
+        let jt = |w: &[f64; 6]| {
+            (col[0] * w[0] + col[1] * w[1] + col[2] * w[2]) * inv_l0
+                + col[3] * w[3]
+                + col[4] * w[4]
+                + col[5] * w[5]
+        };
+        *d = jt(&y);
+        if null {
+            *d += zi - jt(&v);
+        }
+    }
+    true
+}
+
+/// The best iterate of an attempt.
+#[derive(Clone, Copy, Debug)]
+struct Best {
+    conv: bool,
+    pe: f64,
+    re: f64,
+    cost: f64,
+    /// Smallest normalised limit distance, capped at the avoidance zone.
+    margin: f64,
+}
+
+impl Best {
+    const NONE: Self = Self {
+        conv: false,
+        pe: f64::INFINITY,
+        re: f64::INFINITY,
+        cost: f64::INFINITY,
+        margin: f64::NEG_INFINITY,
+    };
+
+    /// Converged beats not converged; among converged iterates the larger limit margin wins
+    /// (the first one on a tie); otherwise the smaller residual.
+    fn improves_on(&self, b: &Self) -> bool {
+        match (self.conv, b.conv) {
+            (true, false) => true,
+            (false, true) => false,
+            (true, true) => self.margin > b.margin,
+            (false, false) => self.cost < b.cost,
+        }
+    }
+}
+
+/// What one attempt reached.
+#[derive(Clone, Copy, Debug)]
+struct Attempt {
+    best: Best,
+    iters: usize,
+    /// The attempt stopped at the iteration cap without converging or becoming stationary.
+    capped: bool,
+}
+
+/// Relative cost decrease below which an accepted step counts as stationary.
+const STATIONARY_REL: f64 = 1e-9;
+/// Damping multipliers of the Levenberg–Marquardt acceptance loop.
+const MULT_MIN: f64 = 1e-6;
+const MULT_MAX: f64 = 1e12;
+/// Primary-only iterations allowed after the secondary phase to return to the tolerance.
+const REFINISH_ITERS: usize = 8;
+/// Largest squared scaled residual a secondary step may leave behind (0.005: 0.65 mm at
+/// l0 = 0.13 m, or 5 mrad); the primary task removes it in the next iterations.
+const SECONDARY_SLACK_COST: f64 = 2.5e-5;
+/// A secondary step that gains less normalised limit margin than this ends the phase.
+const SECONDARY_MIN_GAIN: f64 = 1e-3;
+
+/// One attempt from `data.q`; leaves the best configuration of this attempt in `data.q_best`.
+///
+/// Levenberg–Marquardt: a step is kept only if it lowers the scaled residual `‖e‖²`, otherwise
+/// the damping grows and the step is retried, so the residual never increases and the attempt
+/// iterates to stationarity when the target is not exactly reachable. While a bounded joint
+/// sits within `limit_zone` of a limit, a null-space term pushes it back (the secondary task of
+/// the DLS step); a joint at its limit whose step points outwards is held there and its column
+/// removed from the step (clamping stays as the last resort). After convergence up to
+/// `limit_iters` further iterations trade nothing of the primary task for limit margin.
+fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Attempt {
     let l0 = o.l0_m;
     let inv_l0 = 1.0 / l0;
-    let mut best = (false, f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    let avoid = o.limit_zone > 0.0 && o.limit_gain > 0.0;
+    let mut best = Best::NONE;
     let mut checkpoint = f64::INFINITY;
     let mut iters = 0;
+    let mut extra = 0;
+    let mut ever_conv = false;
+    let mut mult = 1.0_f64;
+    let mut null_ok = true;
+    let mut null_scale = 1.0_f64;
+    let mut still = 0;
+    let mut capped = false;
+    let q = std::mem::take(&mut data.q);
+    fk(model, data, &q);
+    data.q = q;
+    let (mut e, mut pe, mut re) = residual(target, &data.tcp, l0);
+    let mut cost = e.norm_squared();
     loop {
-        let q = std::mem::take(&mut data.q);
-        fk(model, data, &q);
-        data.q = q;
-        let (e, pe, re) = residual(target, &data.tcp, l0);
-        let cost = e.norm_squared();
         let conv = pe <= o.tol_pos_m && re <= o.tol_rot_rad;
-        if cost < best.3 || conv {
-            best = (conv, pe, re, cost);
+        let (margin, in_zone) = if avoid {
+            limit_push(
+                model,
+                &data.q,
+                o.limit_zone,
+                o.limit_gain * null_scale,
+                &mut data.z,
+            )
+        } else {
+            (0.0, false)
+        };
+        let here = Best {
+            conv,
+            pe,
+            re,
+            cost,
+            margin,
+        };
+        if here.improves_on(&best) {
+            best = here;
             data.q_best.copy_from_slice(&data.q);
         }
-        if conv || iters >= o.max_iters {
+        ever_conv |= conv;
+        if conv && (!in_zone || extra >= o.limit_iters) {
             break;
         }
-        if o.stall_iters > 0 && iters % o.stall_iters == 0 {
-            if iters > 0 && cost > 0.25 * checkpoint {
+        // After the secondary budget, a few primary-only iterations to re-converge.
+        if ever_conv && extra >= o.limit_iters + REFINISH_ITERS {
+            break;
+        }
+        if iters >= o.max_iters {
+            capped = !ever_conv;
+            break;
+        }
+        if !ever_conv {
+            if still >= 1 || mult >= MULT_MAX {
                 break;
             }
-            checkpoint = cost;
+            if o.stall_iters > 0 && iters % o.stall_iters == 0 {
+                if iters > 0 && cost > 0.25 * checkpoint {
+                    break;
+                }
+                checkpoint = cost;
+            }
+        } else {
+            extra += 1;
         }
         jacobian_columns(model, data);
-        // A = J_s J_sᵀ + λ I (lower triangle), λ = damping + ½‖e‖²; solve A y = e.
-        let lambda = o.damping + o.damping_gain * 0.5 * cost;
-        let mut a = [[0.0_f64; 6]; 6];
-        for col in &data.jac {
-            let c = [
-                col[0] * inv_l0,
-                col[1] * inv_l0,
-                col[2] * inv_l0,
-                col[3],
-                col[4],
-                col[5],
-            ];
-            for r in 0..6 {
-                for k in 0..=r {
-                    a[r][k] += c[r] * c[k];
-                }
-            }
-        }
-        for (r, row) in a.iter_mut().enumerate() {
-            row[r] += lambda;
-        }
-        let mut y = [e[0], e[1], e[2], e[3], e[4], e[5]];
-        if !ldlt_solve6(&mut a, &mut y) {
+        let lambda = (o.damping + o.damping_gain * 0.5 * cost) * mult;
+        let null = in_zone && null_ok && (!ever_conv || extra <= o.limit_iters);
+        // A secondary step after convergence may leave the tight tolerance by a little (it is
+        // second order in the step); the primary task pulls the iterate back.
+        let secondary = ever_conv && null;
+        data.locked.iter_mut().for_each(|l| *l = false);
+        if !dls_step(data, &e, lambda, inv_l0, null) {
             break;
         }
-        let mut step2 = 0.0;
-        for (d, col) in data.dq.iter_mut().zip(&data.jac) {
-            *d = (col[0] * y[0] + col[1] * y[1] + col[2] * y[2]) * inv_l0
-                + col[3] * y[3]
-                + col[4] * y[4]
-                + col[5] * y[5];
-            step2 += *d * *d;
+        // Joints at a limit whose step points outwards are held there (active set).
+        let mut any_locked = false;
+        for ((lk, (&qi, &d)), j) in data
+            .locked
+            .iter_mut()
+            .zip(data.q.iter().zip(&data.dq))
+            .zip(&model.joints)
+        {
+            if !j.wraps() && ((qi <= j.lower && d < 0.0) || (qi >= j.upper && d > 0.0)) {
+                *lk = true;
+                any_locked = true;
+            }
         }
+        if any_locked {
+            for (zi, &lk) in data.z.iter_mut().zip(&data.locked) {
+                if lk {
+                    *zi = 0.0;
+                }
+            }
+            if !dls_step(data, &e, lambda, inv_l0, null) {
+                break;
+            }
+        }
+        let step2: f64 = data.dq.iter().map(|d| d * d).sum();
         // Trust region on the joint step (rad or m).
         let scale = if step2 > 1.0 { 1.0 / step2.sqrt() } else { 1.0 };
-        for i in 0..n {
-            data.q[i] += scale * data.dq[i];
+        for ((t, &qi), &d) in data.q_trial.iter_mut().zip(&data.q).zip(&data.dq) {
+            *t = qi + scale * d;
         }
-        model.project_to_limits(&mut data.q);
+        let mut qt = std::mem::take(&mut data.q_trial);
+        model.project_to_limits(&mut qt);
+        fk(model, data, &qt);
+        data.q_trial = qt;
         iters += 1;
+        let (et, pet, ret) = residual(target, &data.tcp, l0);
+        let cost_t = et.norm_squared();
+        let conv_t = pet <= o.tol_pos_m && ret <= o.tol_rot_rad;
+        // Before convergence only a lower residual is kept; after it, a secondary step may
+        // trade residual up to the slack, and the primary-only steps must lower it again.
+        let accept = if secondary {
+            cost_t <= SECONDARY_SLACK_COST.max(cost)
+        } else {
+            cost_t < cost || (ever_conv && conv_t)
+        };
+        if accept {
+            if !ever_conv {
+                still = if cost - cost_t <= STATIONARY_REL * cost {
+                    still + 1
+                } else {
+                    0
+                };
+            }
+            if secondary {
+                // End the secondary phase when it no longer gains margin.
+                let (m_t, _) = limit_push(model, &data.q_trial, o.limit_zone, 0.0, &mut data.z);
+                if m_t < margin + SECONDARY_MIN_GAIN {
+                    extra = extra.max(o.limit_iters);
+                }
+            }
+            std::mem::swap(&mut data.q, &mut data.q_trial);
+            (e, pe, re, cost) = (et, pet, ret, cost_t);
+            mult = (mult * 0.5).max(MULT_MIN);
+            null_ok = true;
+            null_scale = (null_scale * 2.0).min(1.0);
+        } else {
+            if secondary {
+                // The secondary step went beyond the slack: retry it shorter, and end the
+                // secondary phase when it cannot move without doing so.
+                null_scale *= 0.25;
+                if null_scale < 1e-3 {
+                    extra = extra.max(o.limit_iters);
+                }
+            } else if ever_conv {
+                mult *= 10.0;
+                if mult >= MULT_MAX {
+                    break;
+                }
+            } else {
+                // A step that cannot lower the residual by more than the stationarity
+                // tolerance means the iterate is stationary (up to rounding).
+                if cost_t - cost <= STATIONARY_REL * cost && !null {
+                    still += 1;
+                }
+                mult *= 10.0;
+                null_ok = false;
+            }
+            // Restore the frames of the kept configuration for the next Jacobian.
+            let q = std::mem::take(&mut data.q);
+            fk(model, data, &q);
+            data.q = q;
+        }
     }
-    (best.0, best.1, best.2, best.3, iters)
+    Attempt {
+        best,
+        iters,
+        capped,
+    }
 }
 
 /// Solves IK for `target` (`base_from_tcp`) from `seed_q`, writing the best configuration into
@@ -232,14 +529,16 @@ pub fn solve_into(
     data.q.copy_from_slice(seed_q);
     model.project_to_limits(&mut data.q);
     let mut rng: Option<rand_chacha::ChaCha8Rng> = None;
-    let mut best_cost = f64::INFINITY;
+    let mut best = Best::NONE;
     let mut report = IkReport {
         converged: false,
         pos_err: f64::INFINITY,
         rot_err: f64::INFINITY,
         iterations: 0,
         attempts: 0,
+        capped: false,
     };
+    let mut polished = opts.stall_iters == 0;
     for a in 0..=opts.restarts {
         if a > 0 {
             let r = rng.get_or_insert_with(|| rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed));
@@ -247,20 +546,44 @@ pub fn solve_into(
             model.random_configuration(r, &mut q);
             data.q = q;
         }
-        let (conv, pe, re, cost, it) = attempt(model, data, target, opts);
-        report.iterations += it;
+        let at = attempt(model, data, target, opts);
+        report.iterations += at.iters;
         report.attempts += 1;
-        if conv || cost < best_cost {
-            best_cost = cost;
-            report.converged = conv;
-            report.pos_err = pe;
-            report.rot_err = re;
+        if at.best.improves_on(&best) {
+            best = at.best;
+            report.converged = at.best.conv;
+            report.pos_err = at.best.pe;
+            report.rot_err = at.best.re;
+            report.capped = at.capped;
             q_out.copy_from_slice(&data.q_best);
         }
-        if conv {
+        // A converged branch ends the search unless it sits closer to a limit than
+        // `restart_margin` and restarts remain (another branch may keep the joints inside).
+        if best.conv && best.margin >= opts.restart_margin.min(opts.limit_zone) {
             break;
         }
     }
+    if !best.conv && !polished {
+        // No attempt converged: polish the best one to stationarity (attempts with restarts
+        // are abandoned when they stall, which is right for finding a branch but not for the
+        // least-squares residual of an unreachable target).
+        polished = true;
+        data.q.copy_from_slice(q_out);
+        let o = IkOptions {
+            stall_iters: 0,
+            ..*opts
+        };
+        let at = attempt(model, data, target, &o);
+        report.iterations += at.iters;
+        if at.best.improves_on(&best) {
+            report.converged = at.best.conv;
+            report.pos_err = at.best.pe;
+            report.rot_err = at.best.re;
+            report.capped = at.capped;
+            q_out.copy_from_slice(&data.q_best);
+        }
+    }
+    debug_assert!(polished || best.conv);
     // The reported rotation error is the geodesic one (error_vector's norm equals it).
     report
 }

@@ -7,6 +7,7 @@
 //! rows first; FK does not check joint limits.
 
 mod data;
+mod home;
 pub mod ik;
 mod kinematics;
 mod metrics;
@@ -14,14 +15,16 @@ mod model;
 pub mod sequential;
 mod shipped;
 mod urdf;
+mod urdf_check;
 
 pub use data::Data;
-pub use ik::{IkOptions, IkReport, IkSolution, solve, solve_into};
+pub use home::{AUTO_HOME_SAMPLES, AUTO_HOME_SIGMA, AUTO_HOME_SPREAD, auto_home};
+pub use ik::{IkOptions, IkReport, IkSolution, LIMIT_ZONE, solve, solve_into};
 pub use kinematics::{fk, fk_all_links, jacobian};
 pub use metrics::{
     Conditioning, L0_DEFAULT, conditioning, joint_limit_margin, scaled_jacobian_gram,
 };
 pub use model::{ChainLink, Joint, JointKind, Model};
-pub use sequential::{SeqOptions, SeqResult, WaypointStatus, solve_sequence};
+pub use sequential::{SEQUENTIAL_MAX_ITERS, SeqOptions, SeqResult, WaypointStatus, solve_sequence};
 pub use shipped::{Robot, RobotSpec, SHIPPED_NAMES, TipChoice};
 pub use urdf::{ModelOptions, model_from_urdf, model_from_urdf_str};

@@ -145,6 +145,9 @@ pub struct Model {
     /// this is internal frame of the last joint → TCP (or tip).
     #[serde(skip)]
     pub(crate) last_to_tcp: Pose,
+    /// The well-conditioned home configuration ([`super::auto_home`]), computed on first use.
+    #[serde(skip)]
+    pub(crate) auto_home: std::sync::OnceLock<Vec<f64>>,
 }
 
 impl Model {

@@ -13,6 +13,11 @@ use crate::math::Pose;
 /// Gauss–Newton than a cold solve's (fewer iterations per waypoint).
 const GAIN: f64 = 0.1;
 
+/// Iteration cap of a warm waypoint. Reachable waypoints converge in 2–3 iterations; the cap
+/// only binds on waypoints that are not exactly reachable, which iterate to stationarity of
+/// the least-squares residual (the trace counts the ones that hit the cap).
+pub const SEQUENTIAL_MAX_ITERS: usize = 400;
+
 /// Sequential-IK settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -33,9 +38,10 @@ impl Default for SeqOptions {
     fn default() -> Self {
         Self {
             ik: IkOptions {
-                max_iters: 30,
+                max_iters: SEQUENTIAL_MAX_ITERS,
                 restarts: 0,
                 damping_gain: GAIN,
+                stall_iters: 0,
                 ..IkOptions::default()
             },
             endpoint_pos_m: 0.020,
@@ -71,6 +77,8 @@ pub struct SeqResult {
     pub status: Vec<WaypointStatus>,
     /// Solver iterations per waypoint.
     pub iterations: Vec<usize>,
+    /// Waypoints whose solve stopped at the iteration cap (neither converged nor stationary).
+    pub capped: Vec<bool>,
     /// First waypoint outside its acceptance tolerance.
     pub first_failure: Option<usize>,
 }
@@ -93,7 +101,10 @@ pub fn acceptance(opts: &SeqOptions, t: usize, len: usize) -> (f64, f64) {
 
 /// Solves every waypoint of `targets` (`base_from_tcp`), seeding waypoint 0 with `seed_q` and
 /// each later one with the previous solution. With `stop_at_failure`, stops after the first
-/// failed waypoint (the result then holds only the waypoints solved).
+/// failed waypoint (the result then holds only the waypoints solved). Without it, the
+/// waypoints after a failure are seeded with the last accepted solution (the best iterate of a
+/// failed waypoint is recorded for it but is not carried on: an unreachable target draws the
+/// arm to a stretched, singular configuration that says nothing about the waypoints after it).
 pub fn solve_sequence(
     model: &Model,
     data: &mut Data,
@@ -110,6 +121,7 @@ pub fn solve_sequence(
         rot_err: Vec::with_capacity(len),
         status: Vec::with_capacity(len),
         iterations: Vec::with_capacity(len),
+        capped: Vec::with_capacity(len),
         first_failure: None,
     };
     let mut seed = seed_q.to_vec();
@@ -129,12 +141,15 @@ pub fn solve_sequence(
         } else {
             WaypointStatus::Failed
         };
-        seed.copy_from_slice(&q);
+        if status != WaypointStatus::Failed {
+            seed.copy_from_slice(&q);
+        }
         out.q.push(q);
         out.pos_err.push(r.pos_err);
         out.rot_err.push(r.rot_err);
         out.status.push(status);
         out.iterations.push(r.iterations);
+        out.capped.push(r.capped);
         if status == WaypointStatus::Failed && out.first_failure.is_none() {
             out.first_failure = Some(t);
             if stop_at_failure {

@@ -78,6 +78,7 @@ fn origin_pose(origin: &str, j: &urdf_rs::Joint) -> Result<Pose> {
 
 /// Parses URDF text and builds the chain model. `origin` names the source in errors.
 pub fn model_from_urdf_str(text: &str, origin: &str, opts: &ModelOptions) -> Result<Model> {
+    super::urdf_check::precheck(text, origin)?;
     let robot = urdf_rs::read_from_string(text).map_err(|e| Error::UrdfParse {
         origin: origin.to_owned(),
         message: e.to_string(),
@@ -133,6 +134,32 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, origin: &str, opts: &ModelOptions
         }
         parent_joint.insert(j.child.link.as_str(), ji);
         children.entry(j.parent.link.as_str()).or_default().push(ji);
+    }
+    for j in &robot.joints {
+        if let Some(m) = &j.mimic
+            && !joint_names.contains(m.joint.as_str())
+        {
+            return Err(model_err(
+                origin,
+                format!("joint \"{}\"", j.name),
+                format!(
+                    "<mimic joint=\"{}\">: no joint of that name exists",
+                    m.joint
+                ),
+            ));
+        }
+    }
+    if robot.joints.len() > crate::limits::MAX_URDF_ELEMENTS
+        || robot.links.len() > crate::limits::MAX_URDF_ELEMENTS
+    {
+        return Err(model_err(
+            origin,
+            "robot".into(),
+            format!(
+                "more than {} links or joints",
+                crate::limits::MAX_URDF_ELEMENTS
+            ),
+        ));
     }
     let roots: Vec<&str> = robot
         .links
@@ -364,6 +391,17 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, origin: &str, opts: &ModelOptions
         }
     }
 
+    if joints.len() > crate::limits::MAX_JOINTS {
+        return Err(model_err(
+            origin,
+            format!("tip link \"{tip}\""),
+            format!(
+                "the chain has {} movable joints, more than the {} supported",
+                joints.len(),
+                crate::limits::MAX_JOINTS
+            ),
+        ));
+    }
     Ok(Model {
         name: robot.name.clone(),
         origin: origin.to_owned(),
@@ -374,5 +412,6 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, origin: &str, opts: &ModelOptions
         joints,
         links,
         last_to_tcp,
+        auto_home: std::sync::OnceLock::new(),
     })
 }

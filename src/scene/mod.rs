@@ -156,13 +156,7 @@ pub fn pose_from_file(
 impl Scene {
     /// Parses and validates scene text; `src` names the file in errors.
     pub fn parse(text: &str, src: &str) -> Result<Self> {
-        let de = &mut serde_json::Deserializer::from_str(text);
-        let file: SceneFile = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            let inner = e.into_inner();
-            let msg = inner.to_string();
-            err(src, if path == "." { "(document)" } else { &path }, msg)
-        })?;
+        let file: SceneFile = crate::io::parse_json(text, src)?;
         let stem = std::path::Path::new(src)
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -188,6 +182,28 @@ impl Scene {
             ));
         }
         let mut warnings = Vec::new();
+        if file.trajectory.len() > crate::limits::MAX_FRAMES {
+            return Err(err(
+                src,
+                "trajectory",
+                format!(
+                    "has {} frames, more than the limit of {}",
+                    file.trajectory.len(),
+                    crate::limits::MAX_FRAMES
+                ),
+            ));
+        }
+        if file.grasps.len() > crate::limits::MAX_GRASPS {
+            return Err(err(
+                src,
+                "grasps",
+                format!(
+                    "has {} grasps, more than the limit of {}",
+                    file.grasps.len(),
+                    crate::limits::MAX_GRASPS
+                ),
+            ));
+        }
         if file.trajectory.len() < 2 {
             return Err(err(
                 src,
@@ -229,11 +245,11 @@ impl Scene {
         let mut grasps = Vec::with_capacity(file.grasps.len());
         for (i, g) in file.grasps.iter().enumerate() {
             let path = format!("grasps[{i}]");
-            if !g.confidence.is_finite() {
+            if !(0.0..=1.0).contains(&g.confidence) {
                 return Err(err(
                     src,
                     &format!("{path}.confidence"),
-                    format!("{} is not finite", g.confidence),
+                    format!("{} is not a confidence in [0, 1]", g.confidence),
                 ));
             }
             if let Some(w) = g.width_m
@@ -307,10 +323,13 @@ impl Scene {
     pub fn robot_model(&self, base_dir: &std::path::Path, src: &str) -> Result<Model> {
         let r = &self.file.robot;
         let mut spec: RobotSpec = match (&r.name, &r.urdf) {
-            (Some(n), None) => Robot::resolve(n)?,
+            (Some(n), None) => {
+                Robot::resolve(n).map_err(|e| err(src, "robot.name", e.to_string()))?
+            }
             (None, Some(u)) => {
                 let p = base_dir.join(u);
-                Robot::resolve(&p.display().to_string())?
+                Robot::resolve(&p.display().to_string())
+                    .map_err(|e| err(src, "robot.urdf", e.to_string()))?
             }
             _ => {
                 return Err(err(
@@ -326,6 +345,13 @@ impl Scene {
         if let Some(o) = &r.tcp_offset {
             spec.tcp_offset = pose_from_file(o, src, "robot.tcp_offset", &mut Vec::new())?;
         }
-        spec.build(&TipChoice::Default)
+        spec.build(&TipChoice::Default).map_err(|e| {
+            let field = if r.tip.is_some() {
+                "robot.tip"
+            } else {
+                "robot"
+            };
+            err(src, field, e.to_string())
+        })
     }
 }

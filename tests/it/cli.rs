@@ -496,11 +496,15 @@ fn run_exports_the_selected_trajectory() {
     assert_eq!(code, 0, "{err}");
     let msg: physv2a::export::Ros2Trajectory =
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let selected = json(&["run", &asset("scenes/demo.json"), "--json"])["selected"]
+        .as_u64()
+        .expect("the demo selects a candidate")
+        .to_string();
     let t = json(&[
         "run",
         &asset("scenes/demo.json"),
         "--candidate",
-        "38",
+        &selected,
         "--json",
     ]);
     let joints: Vec<Vec<f64>> = serde_json::from_value(t["joints"].clone()).unwrap();

@@ -13,6 +13,7 @@
 
 mod cli;
 mod export;
+mod gate_ik;
 mod import;
 mod kinematics;
 mod plan;

@@ -281,8 +281,14 @@ fn every_stage_rejects_something_across_the_four_tasks() {
             "{name}: rejections concentrated at {stages:?}"
         );
     }
+    // Since the gate's IK resolves redundancy (null-space limit avoidance, least-squares
+    // tracking), no candidate of the shipped scenes steps more than 0.35 rad between frames:
+    // `continuity` rejects nothing there (it is exercised by
+    // `later_stages_reject_with_their_thresholds`); every other stage rejects something.
     for s in StageId::GATE {
-        assert!(seen.contains(&s), "no rejection at {s}: {seen:?}");
+        if s != StageId::Continuity {
+            assert!(seen.contains(&s), "no rejection at {s}: {seen:?}");
+        }
     }
 }
 

@@ -12,8 +12,7 @@ pub fn load_extrinsics(path: &std::path::Path) -> Result<Pose> {
     let text = crate::io::read_text(path)?;
     let trimmed = text.trim_start();
     if trimmed.starts_with('{') || trimmed.contains("translation") {
-        let docs = yaml_rust2::YamlLoader::load_from_str(&text)
-            .map_err(|e| bad(&src, "(document)", e.to_string()))?;
+        let docs = super::yaml::load(&text, &src)?;
         let d = docs
             .first()
             .ok_or_else(|| bad(&src, "(document)", "is empty"))?;

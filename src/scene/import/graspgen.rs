@@ -11,8 +11,7 @@ use crate::math::{Pose, quat};
 pub fn load_graspgen_yaml(path: &std::path::Path, depth_m: f64) -> Result<Vec<SourceGrasp>> {
     let src = path.display().to_string();
     let text = crate::io::read_text(path)?;
-    let docs = yaml_rust2::YamlLoader::load_from_str(&text)
-        .map_err(|e| bad(&src, "(document)", e.to_string()))?;
+    let docs = super::yaml::load(&text, &src)?;
     let d = docs
         .first()
         .ok_or_else(|| bad(&src, "(document)", "is empty"))?;

@@ -15,6 +15,7 @@ mod extrinsics;
 mod foundationpose;
 mod graspgen;
 mod graspnet;
+mod yaml;
 
 pub use contact_graspnet::{CGN_TCP_DEPTH_M, load_contact_graspnet_npz};
 pub use extrinsics::load_extrinsics;

@@ -1,0 +1,236 @@
+//! Saved sessions: everything needed to replay a run bit for bit, written as a pair with its
+//! Rerun recording (`sessions/<name>.session.json` + `sessions/<name>.rrd`).
+//!
+//! **Version policy.** A change to the session or scene format, or to the meaning of a default
+//! stored in it, bumps that file's `schema_version`; every earlier version is still read.
+//! Session versions:
+//! - 1: the first format; `ik.home` = `null` meant (and still means) the middle of the limits.
+//! - 2: `ik.home` defaults to `"auto"` (a well-conditioned home, [`crate::robot::auto_home`]);
+//!   the session carries the SHA-256 of its recording and of its scene.
+//!
+//! A file with a newer `schema_version` is refused, naming the versions this build reads.
+//!
+//! **Pairs.** Writers hold a lock file `<name>.lock` beside the pair while they write the
+//! recording and then the session (each atomically), so concurrent runs never leave a
+//! recording from one process beside a session from another; the session names its recording's
+//! SHA-256 (left out of the recording id, which is derived from the session without timings),
+//! and `replay` verifies it.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+
+use crate::plan::{Method, Settings};
+use crate::scene::{Scene, SceneFile};
+use crate::{Error, Result};
+
+/// The session format this build writes.
+pub const SESSION_SCHEMA_VERSION: u32 = 2;
+/// The session formats this build reads.
+pub const SESSION_SCHEMA_READS: [u32; 2] = [1, 2];
+/// How long a writer waits for another process's lock on the same pair.
+pub const LOCK_TIMEOUT: Duration = Duration::from_secs(60);
+
+/// A saved session.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Session {
+    /// Session schema version.
+    pub schema_version: u32,
+    /// Program version that wrote it.
+    pub program_version: String,
+    /// The scene, embedded.
+    pub scene: SceneFile,
+    /// Scene id.
+    pub scene_id: String,
+    /// SHA-256 of the embedded scene as written (schema 2): an edited scene is detected.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scene_sha256: Option<String>,
+    /// Settings.
+    pub settings: Settings,
+    /// Seed (also in the settings).
+    pub seed: u64,
+    /// Method.
+    pub method: Method,
+    /// Stage timings of the original run (ms). A replay records these, not its own, so that its
+    /// `.rrd` equals the original under `rerun rrd compare`; it prints its own.
+    #[serde(default)]
+    pub timings_ms: BTreeMap<String, f64>,
+    /// SHA-256 of the recording written with this session (schema 2; none without one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rrd_sha256: Option<String>,
+}
+
+fn scene_hash(scene: &SceneFile) -> String {
+    crate::io::sha256_hex(serde_json::to_string(scene).unwrap_or_default().as_bytes())
+}
+
+impl Session {
+    /// A session for a run of `method` on `scene` with `settings`.
+    pub fn new(
+        scene: &Scene,
+        settings: &Settings,
+        method: Method,
+        timings_ms: BTreeMap<String, f64>,
+    ) -> Self {
+        Self {
+            schema_version: SESSION_SCHEMA_VERSION,
+            program_version: env!("CARGO_PKG_VERSION").into(),
+            scene: scene.file.clone(),
+            scene_id: scene.id.clone(),
+            scene_sha256: Some(scene_hash(&scene.file)),
+            settings: settings.clone(),
+            seed: settings.seed,
+            method,
+            timings_ms,
+            rrd_sha256: None,
+        }
+    }
+
+    /// The recording id: derived from the session's content (timings and the recording's own
+    /// hash excluded), so a replay reproduces the recording.
+    pub fn recording_id(&self) -> String {
+        let mut s = self.clone();
+        s.timings_ms.clear();
+        s.rrd_sha256 = None;
+        let text = serde_json::to_string(&s).unwrap_or_default();
+        crate::io::stable_id(&text)
+    }
+
+    /// Parses a session file's text. Refuses a newer schema, an edited scene (its hash or id
+    /// no longer matches), and invalid settings; returns warnings for what replays but differs
+    /// (another program version).
+    pub fn parse(text: &str, src: &str) -> Result<(Self, Vec<String>)> {
+        // The version first, so that a newer file is refused for that reason and not for a key
+        // this build does not know.
+        if let Ok(v) = serde_json::from_str::<serde_json::Value>(text)
+            && let Some(ver) = v.get("schema_version").and_then(serde_json::Value::as_u64)
+            && !SESSION_SCHEMA_READS.iter().any(|&r| u64::from(r) == ver)
+        {
+            return Err(Error::invalid(
+                src,
+                "schema_version",
+                format!(
+                    "{ver} is not a session version this build reads ({:?}); it was written by a newer physv2a",
+                    SESSION_SCHEMA_READS
+                ),
+            ));
+        }
+        let s: Self = crate::io::parse_json(text, src)?;
+        if !SESSION_SCHEMA_READS.contains(&s.schema_version) {
+            return Err(Error::invalid(
+                src,
+                "schema_version",
+                format!(
+                    "{} is not a session version this build reads ({:?})",
+                    s.schema_version, SESSION_SCHEMA_READS
+                ),
+            ));
+        }
+        s.settings.validate(src)?;
+        if let Some(h) = &s.scene_sha256 {
+            let now = scene_hash(&s.scene);
+            if &now != h {
+                return Err(Error::invalid(
+                    src,
+                    "scene",
+                    format!(
+                        "the embedded scene was edited after the session was saved (SHA-256 {now}, the session recorded {h}); it no longer describes scene \"{}\"",
+                        s.scene_id
+                    ),
+                ));
+            }
+        }
+        if let Some(id) = &s.scene.id
+            && id != &s.scene_id
+        {
+            return Err(Error::invalid(
+                src,
+                "scene.id",
+                format!(
+                    "\"{id}\" differs from the session's scene_id \"{}\"",
+                    s.scene_id
+                ),
+            ));
+        }
+        let mut warnings = Vec::new();
+        let ours = env!("CARGO_PKG_VERSION");
+        if s.program_version != ours {
+            warnings.push(format!(
+                "{src}: written by physv2a {} (this is {ours}); the replayed trace may differ",
+                s.program_version
+            ));
+        }
+        if s.schema_version < SESSION_SCHEMA_VERSION {
+            warnings.push(format!(
+                "{src}: session schema {} (this build writes {SESSION_SCHEMA_VERSION}); read with its own defaults (ik.home = {})",
+                s.schema_version,
+                serde_json::to_string(&s.settings.ik.home).unwrap_or_default()
+            ));
+        }
+        Ok((s, warnings))
+    }
+
+    /// Reads a session file.
+    pub fn load(path: &Path) -> Result<(Self, Vec<String>)> {
+        Self::parse(&crate::io::read_text(path)?, &path.display().to_string())
+    }
+
+    /// Checks the recording at `rrd` against the hash the session carries: `None` when they
+    /// match (or the session carries none), otherwise what differs.
+    pub fn verify_rrd(&self, rrd: &Path) -> Option<String> {
+        let want = self.rrd_sha256.as_ref()?;
+        match crate::io::sha256_file(rrd) {
+            Ok(h) if &h == want => None,
+            Ok(h) => Some(format!(
+                "{} does not belong to this session: its SHA-256 is {h}, the session recorded {want}",
+                rrd.display()
+            )),
+            Err(e) => Some(format!("the session's recording: {e}")),
+        }
+    }
+
+    /// Writes the pair: takes the pair's lock, lets `write_rrd` write the recording (if any,
+    /// atomically), records its hash, then writes the session atomically.
+    pub fn save_pair(
+        &mut self,
+        session_path: &Path,
+        rrd: Option<&Path>,
+        write_rrd: impl FnOnce(&Path) -> Result<()>,
+    ) -> Result<()> {
+        let _lock = crate::io::FileLock::acquire(&lock_path(session_path), LOCK_TIMEOUT)?;
+        self.rrd_sha256 = None;
+        if let Some(r) = rrd {
+            write_rrd(r)?;
+            self.rrd_sha256 = Some(crate::io::sha256_file(r)?);
+        }
+        let text = serde_json::to_string_pretty(self).map_err(|e| Error::Io {
+            action: "writing",
+            path: session_path.to_path_buf(),
+            source: std::io::Error::other(e),
+        })?;
+        crate::io::write_atomic(session_path, text.as_bytes())
+    }
+}
+
+/// `<dir>/<name>.lock` for `<dir>/<name>.session.json`.
+pub fn lock_path(session_path: &Path) -> PathBuf {
+    let name = session_path
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let stem = name
+        .strip_suffix(".session.json")
+        .or_else(|| name.strip_suffix(".json"))
+        .unwrap_or(&name)
+        .to_owned();
+    session_path.with_file_name(format!("{stem}.lock"))
+}
+
+/// `<dir>/<name>.rrd` for `<dir>/<name>.session.json`.
+pub fn rrd_path(session_path: &Path) -> PathBuf {
+    let lock = lock_path(session_path);
+    lock.with_extension("rrd")
+}
