@@ -338,6 +338,7 @@ pub(crate) fn plan_scene(
     method: Method,
 ) -> Result<Trace> {
     let model = scene.robot_model(base_dir, scene_src)?;
+    settings.ik.home.resolve(&model, settings_src)?;
     let (file, gmm) = plan::load_qgmm_named(&model, settings, settings_src)?;
     let shell = plan::Shell::sample(&model, settings.workspace.reach_samples, settings.seed);
     // The automatic home is a property of the robot, computed once per model (like the shell),

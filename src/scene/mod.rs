@@ -346,12 +346,15 @@ impl Scene {
             spec.tcp_offset = pose_from_file(o, src, "robot.tcp_offset", &mut Vec::new())?;
         }
         spec.build(&TipChoice::Default).map_err(|e| {
-            let field = if r.tip.is_some() {
+            let msg = e.to_string();
+            let field = if r.tip.is_some() && msg.contains("tip") {
                 "robot.tip"
+            } else if r.urdf.is_some() {
+                "robot.urdf"
             } else {
-                "robot"
+                "robot.name"
             };
-            err(src, field, e.to_string())
+            err(src, field, msg)
         })
     }
 }

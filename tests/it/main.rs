@@ -11,11 +11,13 @@
     missing_docs
 )]
 
+mod bad_input;
 mod cli;
 mod export;
 mod gate_ik;
 mod import;
 mod kinematics;
+mod mutation;
 mod plan;
 mod qgmm;
 #[cfg(feature = "rerun")]
