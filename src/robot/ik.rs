@@ -191,16 +191,20 @@ fn limit_push(model: &Model, q: &[f64], zone: f64, gain: f64, z: &mut [f64]) -> 
         if j.wraps() || range <= 0.0 {
             continue;
         }
-        let lo = (qi - j.lower) / range;
-        let hi = (j.upper - qi) / range;
-        if lo < zone {
+        // The zone test without divisions (this runs on every iteration).
+        let (lo, hi) = (qi - j.lower, j.upper - qi);
+        let edge = zone * range;
+        if lo < edge {
             any = true;
-            *zi = gain * (zone - lo) * range;
-        } else if hi < zone {
+            let d = lo / range;
+            *zi = gain * (zone - d) * range;
+            m = m.min(d);
+        } else if hi < edge {
             any = true;
-            *zi = -gain * (zone - hi) * range;
+            let d = hi / range;
+            *zi = -gain * (zone - d) * range;
+            m = m.min(d);
         }
-        m = m.min(lo).min(hi);
     }
     (m.max(0.0), any)
 }
@@ -315,7 +319,7 @@ struct Attempt {
 }
 
 /// Relative cost decrease below which an accepted step counts as stationary.
-const STATIONARY_REL: f64 = 1e-9;
+const STATIONARY_REL: f64 = 1e-8;
 /// Damping multipliers of the Levenberg–Marquardt acceptance loop.
 const MULT_MIN: f64 = 1e-6;
 const MULT_MAX: f64 = 1e12;

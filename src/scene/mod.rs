@@ -204,6 +204,20 @@ impl Scene {
                 ),
             ));
         }
+        if file.trajectory.len().saturating_mul(file.grasps.len())
+            > crate::limits::MAX_CANDIDATE_WAYPOINTS
+        {
+            return Err(err(
+                src,
+                "grasps",
+                format!(
+                    "{} grasps × {} frames is more than the limit of {} candidate waypoints",
+                    file.grasps.len(),
+                    file.trajectory.len(),
+                    crate::limits::MAX_CANDIDATE_WAYPOINTS
+                ),
+            ));
+        }
         if file.trajectory.len() < 2 {
             return Err(err(
                 src,
