@@ -412,14 +412,14 @@ fn sessions_are_pairs_and_replay_refuses_what_it_cannot_trust() {
     let (code, _, err) = run_in(d, &["replay", "old.session.json"]);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("0.0.1"), "{err}");
-    // A recording that is not the session's.
-    #[cfg(not(feature = "rerun"))]
-    return;
+    // A recording that is not the session's (only builds with Rerun write one).
     #[cfg(feature = "rerun")]
-    std::fs::write(d.join("sessions/demo.rrd"), b"not a recording").unwrap();
-    let (code, _, err) = run_in(d, &["replay", "sessions/demo.session.json"]);
-    assert_eq!(code, 0, "{err}");
-    assert!(err.contains("does not belong to this session"), "{err}");
+    {
+        std::fs::write(d.join("sessions/demo.rrd"), b"not a recording").unwrap();
+        let (code, _, err) = run_in(d, &["replay", "sessions/demo.session.json"]);
+        assert_eq!(code, 0, "{err}");
+        assert!(err.contains("does not belong to this session"), "{err}");
+    }
 }
 
 #[test]
