@@ -211,14 +211,22 @@ fn limit_push(model: &Model, q: &[f64], zone: f64, gain: f64, z: &mut [f64]) -> 
 
 /// One damped least-squares step into `data.dq` at the Jacobian held in `data`:
 /// `dq = J_sᵀ (J_s J_sᵀ + λI)⁻¹ e + (I − J_sᵀ (J_s J_sᵀ + λI)⁻¹ J_s) z`, with the columns of the
-/// joints in `data.locked` removed (they are held at a limit) and `z` (the secondary task in
-/// `data.z`) used only when `null`. Returns false when the system cannot be solved.
+/// joints in `data.locked` removed when `use_locked` (they are held at a limit) and `z` (the
+/// secondary task in `data.z`) used only when `null`. Returns false when the system cannot be
+/// solved.
 #[inline]
-fn dls_step(data: &mut Data, e: &Vec6, lambda: f64, inv_l0: f64, null: bool) -> bool {
+fn dls_step(
+    data: &mut Data,
+    e: &Vec6,
+    lambda: f64,
+    inv_l0: f64,
+    null: bool,
+    use_locked: bool,
+) -> bool {
     let mut a = [[0.0_f64; 6]; 6];
     let mut v = [0.0_f64; 6];
-    for ((col, &lk), &zi) in data.jac.iter().zip(&data.locked).zip(&data.z) {
-        if lk {
+    for (i, (col, &zi)) in data.jac.iter().zip(&data.z).enumerate() {
+        if use_locked && data.locked[i] {
             continue;
         }
         let c = [
@@ -252,14 +260,8 @@ fn dls_step(data: &mut Data, e: &Vec6, lambda: f64, inv_l0: f64, null: bool) -> 
     if null {
         ldlt_solve_factored6(&a, &inv_d, &mut v);
     }
-    for (((d, col), &lk), &zi) in data
-        .dq
-        .iter_mut()
-        .zip(&data.jac)
-        .zip(&data.locked)
-        .zip(&data.z)
-    {
-        if lk {
+    for (i, ((d, col), &zi)) in data.dq.iter_mut().zip(&data.jac).zip(&data.z).enumerate() {
+        if use_locked && data.locked[i] {
             *d = 0.0;
             continue;
         }
@@ -339,7 +341,8 @@ const SECONDARY_MIN_GAIN: f64 = 1e-3;
 /// sits within `limit_zone` of a limit, a null-space term pushes it back (the secondary task of
 /// the DLS step); a joint at its limit whose step points outwards is held there and its column
 /// removed from the step (clamping stays as the last resort). After convergence up to
-/// `limit_iters` further iterations trade nothing of the primary task for limit margin.
+/// `limit_iters` further iterations may trade residual up to a small slack for limit margin
+/// (then re-converge); the best converged iterate, by margin, is returned.
 fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Attempt {
     let l0 = o.l0_m;
     let inv_l0 = 1.0 / l0;
@@ -414,32 +417,22 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
         // A secondary step after convergence may leave the tight tolerance by a little (it is
         // second order in the step); the primary task pulls the iterate back.
         let secondary = ever_conv && null;
-        data.locked.iter_mut().for_each(|l| *l = false);
-        if !dls_step(data, &e, lambda, inv_l0, null) {
+        if !dls_step(data, &e, lambda, inv_l0, null, false) {
             break;
         }
-        // Joints at a limit whose step points outwards are held there (active set).
+        // Joints at a limit whose step points outwards are held there (active set): their
+        // columns and secondary velocities are removed and the step solved again.
         let mut any_locked = false;
-        for ((lk, (&qi, &d)), j) in data
-            .locked
-            .iter_mut()
-            .zip(data.q.iter().zip(&data.dq))
-            .zip(&model.joints)
-        {
-            if !j.wraps() && ((qi <= j.lower && d < 0.0) || (qi >= j.upper && d > 0.0)) {
-                *lk = true;
+        for (i, ((&qi, &d), j)) in data.q.iter().zip(&data.dq).zip(&model.joints).enumerate() {
+            let lk = !j.wraps() && ((qi <= j.lower && d < 0.0) || (qi >= j.upper && d > 0.0));
+            data.locked[i] = lk;
+            if lk {
+                data.z[i] = 0.0;
                 any_locked = true;
             }
         }
-        if any_locked {
-            for (zi, &lk) in data.z.iter_mut().zip(&data.locked) {
-                if lk {
-                    *zi = 0.0;
-                }
-            }
-            if !dls_step(data, &e, lambda, inv_l0, null) {
-                break;
-            }
+        if any_locked && !dls_step(data, &e, lambda, inv_l0, null, true) {
+            break;
         }
         let step2: f64 = data.dq.iter().map(|d| d * d).sum();
         // Trust region on the joint step (rad or m).
