@@ -105,8 +105,13 @@ impl Session {
     pub fn parse(text: &str, src: &str) -> Result<(Self, Vec<String>)> {
         // The version first, so that a newer file is refused for that reason and not for a key
         // this build does not know.
-        if let Ok(v) = serde_json::from_str::<serde_json::Value>(text)
-            && let Some(ver) = v.get("schema_version").and_then(serde_json::Value::as_u64)
+        #[derive(Deserialize)]
+        struct Peek {
+            schema_version: Option<u64>,
+        }
+        if let Ok(Peek {
+            schema_version: Some(ver),
+        }) = serde_json::from_str::<Peek>(text)
             && !SESSION_SCHEMA_READS.iter().any(|&r| u64::from(r) == ver)
         {
             return Err(Error::invalid(

@@ -338,12 +338,11 @@ pub(crate) fn plan_scene(
     method: Method,
 ) -> Result<Trace> {
     let model = scene.robot_model(base_dir, scene_src)?;
+    // Checks an explicit home against the robot, and computes (once per model) the automatic
+    // one outside the gate's time, as the shell below.
     settings.ik.home.resolve(&model, settings_src)?;
     let (file, gmm) = plan::load_qgmm_named(&model, settings, settings_src)?;
     let shell = plan::Shell::sample(&model, settings.workspace.reach_samples, settings.seed);
-    // The automatic home is a property of the robot, computed once per model (like the shell),
-    // not part of the gate's time.
-    let _ = physv2a::robot::auto_home(&model);
     let planner = Planner {
         model: &model,
         gmm: &gmm,

@@ -174,6 +174,13 @@ pub(crate) fn run(cmd: QgmmCmd) -> Result<()> {
             let rows: Vec<Vec<f64>> = serde_json::from_str(&text).map_err(|e| {
                 bad(format!("{src}: line {} column {}: {e} (expected a JSON array of [x,y,z,qx,qy,qz,qw] rows)", e.line(), e.column()))
             })?;
+            if rows.len() > physv2a::limits::MAX_POSES {
+                return Err(bad(format!(
+                    "{src}: has {} poses, more than the limit of {}",
+                    rows.len(),
+                    physv2a::limits::MAX_POSES
+                )));
+            }
             let mut ll = Vec::with_capacity(rows.len());
             for (i, r) in rows.iter().enumerate() {
                 if r.len() != reach::DIM {

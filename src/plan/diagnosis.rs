@@ -23,6 +23,9 @@ fn early_pass(ctx: &GateContext<'_>, data: &mut Data, object: &[Pose], grasps: &
         max_iters: ik.max_iters,
         seed: ctx.settings.seed,
         l0_m: ctx.settings.l0_m,
+        limit_zone: ik.limit_zone,
+        limit_gain: ik.limit_gain,
+        limit_iters: ik.limit_iters,
         ..IkOptions::default()
     };
     let mut q = vec![0.0; ctx.model.dof()];

@@ -562,11 +562,7 @@ fn stage_continuity(c: &mut CandidateState<'_>, _: &mut Data) -> Option<StageRes
     }
     let max = c.ctx.settings.continuity_max_step_rad;
     let steps = c.steps.as_deref().unwrap_or_default();
-    let (st, sv) = steps
-        .iter()
-        .copied()
-        .enumerate()
-        .fold((0, 0.0_f64), |a, (t, v)| if v > a.1 { (t, v) } else { a });
+    let (st, sv) = argmax(steps);
     let q = "joint step norm (rad) <= epsilon_dq";
     Some(match steps.iter().position(|&d| d > max) {
         Some(t) => fail(StageId::Continuity, steps[t], max, Some(t + 1), q),

@@ -535,7 +535,6 @@ pub fn solve_into(
         attempts: 0,
         capped: false,
     };
-    let mut polished = opts.stall_iters == 0;
     for a in 0..=opts.restarts {
         if a > 0 {
             let r = rng.get_or_insert_with(|| rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed));
@@ -560,11 +559,10 @@ pub fn solve_into(
             break;
         }
     }
-    if !best.conv && !polished {
+    if !best.conv && opts.stall_iters > 0 {
         // No attempt converged: polish the best one to stationarity (attempts with restarts
         // are abandoned when they stall, which is right for finding a branch but not for the
         // least-squares residual of an unreachable target).
-        polished = true;
         data.q.copy_from_slice(q_out);
         let o = IkOptions {
             stall_iters: 0,
@@ -580,7 +578,6 @@ pub fn solve_into(
             q_out.copy_from_slice(&data.q_best);
         }
     }
-    debug_assert!(polished || best.conv);
     // The reported rotation error is the geodesic one (error_vector's norm equals it).
     report
 }

@@ -182,27 +182,27 @@ impl Scene {
             ));
         }
         let mut warnings = Vec::new();
-        if file.trajectory.len() > crate::limits::MAX_FRAMES {
-            return Err(err(
-                src,
+        for (field, what, n, max) in [
+            (
                 "trajectory",
-                format!(
-                    "has {} frames, more than the limit of {}",
-                    file.trajectory.len(),
-                    crate::limits::MAX_FRAMES
-                ),
-            ));
-        }
-        if file.grasps.len() > crate::limits::MAX_GRASPS {
-            return Err(err(
-                src,
+                "frames",
+                file.trajectory.len(),
+                crate::limits::MAX_FRAMES,
+            ),
+            (
                 "grasps",
-                format!(
-                    "has {} grasps, more than the limit of {}",
-                    file.grasps.len(),
-                    crate::limits::MAX_GRASPS
-                ),
-            ));
+                "grasps",
+                file.grasps.len(),
+                crate::limits::MAX_GRASPS,
+            ),
+        ] {
+            if n > max {
+                return Err(err(
+                    src,
+                    field,
+                    format!("has {n} {what}, more than the limit of {max}"),
+                ));
+            }
         }
         if file.trajectory.len().saturating_mul(file.grasps.len())
             > crate::limits::MAX_CANDIDATE_WAYPOINTS

@@ -64,6 +64,15 @@ fn demo_scene() -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(asset("scenes/demo.json")).unwrap()).unwrap()
 }
 
+/// Writes the demo scene as `name` in `dir` with the value at `pointer` (a JSON pointer)
+/// replaced, and returns `name`.
+fn edited_scene<'a>(dir: &Path, name: &'a str, pointer: &str, value: serde_json::Value) -> &'a str {
+    let mut s = demo_scene();
+    *s.pointer_mut(pointer).unwrap() = value;
+    write(dir, name, &s.to_string());
+    name
+}
+
 fn no_temp_files(dir: &Path) {
     for e in std::fs::read_dir(dir).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();
@@ -86,14 +95,13 @@ fn deeply_nested_urdf_is_refused_not_a_stack_overflow() {
         &["robot", "info", "deep.urdf"],
         &["deep.urdf", "nested"],
     );
-    let mut scene = demo_scene();
-    scene["robot"] = serde_json::json!({"urdf": "deep.urdf"});
-    write(dir.path(), "s.json", &scene.to_string());
-    refused(
+    let s = edited_scene(
         dir.path(),
-        &["run", "s.json"],
-        &["s.json", "robot.urdf", "nested"],
+        "s.json",
+        "/robot",
+        serde_json::json!({"urdf": "deep.urdf"}),
     );
+    refused(dir.path(), &["run", s], &["s.json", "robot.urdf", "nested"]);
 }
 
 #[test]
@@ -283,30 +291,28 @@ fn a_yaml_alias_bomb_is_refused_and_import_checks_the_robot() {
 #[test]
 fn scene_values_and_shapes_are_checked_naming_the_file() {
     let dir = tempfile::tempdir().unwrap();
-    let mut s = demo_scene();
-    s["grasps"][0]["confidence"] = serde_json::json!(-5);
-    write(dir.path(), "conf.json", &s.to_string());
-    refused(
-        dir.path(),
-        &["scene", "validate", "conf.json"],
-        &["conf.json", "grasps[0].confidence"],
+    let d = dir.path();
+    let conf = edited_scene(
+        d,
+        "conf.json",
+        "/grasps/0/confidence",
+        serde_json::json!(-5),
     );
-    let mut s = demo_scene();
-    s["robot"] = serde_json::json!({"name": "ur10"});
-    write(dir.path(), "robot.json", &s.to_string());
     refused(
-        dir.path(),
-        &["run", "robot.json"],
-        &["robot.json", "robot.name", "ur10"],
+        d,
+        &["scene", "validate", conf],
+        &[conf, "grasps[0].confidence"],
     );
-    let mut s = demo_scene();
-    s["robot"] = serde_json::json!({"name": "rm75", "tip": "link_99"});
-    write(dir.path(), "tip.json", &s.to_string());
-    refused(
-        dir.path(),
-        &["run", "tip.json"],
-        &["tip.json", "robot.tip", "link_99"],
+    let robot = edited_scene(
+        d,
+        "robot.json",
+        "/robot",
+        serde_json::json!({"name": "ur10"}),
     );
+    refused(d, &["run", robot], &[robot, "robot.name", "ur10"]);
+    let tip = serde_json::json!({"name": "rm75", "tip": "link_99"});
+    let tip = edited_scene(d, "tip.json", "/robot", tip);
+    refused(d, &["run", tip], &[tip, "robot.tip", "link_99"]);
     // A scene written positionally.
     let s = demo_scene();
     let arr: Vec<serde_json::Value> = [
