@@ -25,6 +25,7 @@ pub mod record;
 pub mod robot;
 pub mod scene;
 pub mod session;
+pub mod smask;
 
 pub use error::{Error, Result};
 /// Re-export of the linear-algebra crate used in every public signature.

@@ -10,6 +10,7 @@ mod plan_cmd;
 mod qgmm_cmd;
 mod record_cmd;
 mod robot_cmd;
+mod smask_cmd;
 
 use std::process::ExitCode;
 
@@ -77,6 +78,9 @@ enum Command {
     /// Scene files: validate, synthesise.
     #[command(subcommand)]
     Scene(plan_cmd::SceneCmd),
+    /// S-Masks: suggest (heuristic or labels), validate, agreement.
+    #[command(subcommand)]
+    Smask(smask_cmd::SmaskCmd),
 }
 
 fn exit_code(err: &anyhow::Error) -> u8 {
@@ -165,6 +169,7 @@ pub(crate) fn main() -> ExitCode {
         } => plan_cmd::replay(&session, record.as_deref(), trace.as_deref(), json, &viewer),
         Command::Settings => plan_cmd::settings_cmd(),
         Command::Scene(cmd) => plan_cmd::scene(cmd),
+        Command::Smask(cmd) => smask_cmd::run(cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

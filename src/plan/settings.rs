@@ -222,6 +222,23 @@ impl Default for ScoreWeights {
     }
 }
 
+/// Refinement settings (the S-Mask's bounds now; the refinement itself arrives with its issue).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RefinementSettings {
+    /// `b^max`: the largest correction per base-frame axis, `[Tx, Ty, Tz]` in m then
+    /// `[Rx, Ry, Rz]` in rad (Eq. 13; paper: 10 mm and π/36).
+    pub b_max: [f64; 6],
+}
+
+impl Default for RefinementSettings {
+    fn default() -> Self {
+        Self {
+            b_max: crate::smask::B_MAX_DEFAULT,
+        }
+    }
+}
+
 /// All planner settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -258,6 +275,8 @@ pub struct Settings {
     pub weights: ScoreWeights,
     /// Evaluate every stage for every candidate (diagnostic mode).
     pub all_stages: bool,
+    /// Refinement: the S-Mask bounds.
+    pub refinement: RefinementSettings,
 }
 
 impl Default for Settings {
@@ -279,6 +298,7 @@ impl Default for Settings {
             joint_speed_fraction: 1.0,
             weights: ScoreWeights::default(),
             all_stages: false,
+            refinement: RefinementSettings::default(),
         }
     }
 }
@@ -422,6 +442,10 @@ impl Settings {
         ];
         for (n, v) in ws_all {
             nonneg(n, v)?;
+        }
+        for (k, v) in self.refinement.b_max.iter().enumerate() {
+            let max = if k < 3 { 0.5 } else { std::f64::consts::PI };
+            within(&format!("refinement.b_max[{k}]"), *v, 0.0, max)?;
         }
         if ws_all.iter().all(|(_, v)| *v == 0.0) {
             return bad(

@@ -24,4 +24,5 @@ mod qgmm;
 mod record;
 mod reference;
 mod scene;
+mod smask;
 mod urdf_errors;

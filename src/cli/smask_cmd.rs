@@ -1,0 +1,166 @@
+//! `physv2a smask suggest|validate|agree`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use clap::{Subcommand, ValueEnum};
+
+use super::bad;
+use physv2a::scene::Scene;
+use physv2a::smask::{self, AXES, MaskFile, Phase, PhaseMask};
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub(crate) enum ProviderArg {
+    Heuristic,
+    Labels,
+}
+
+#[derive(Subcommand, Debug)]
+pub(crate) enum SmaskCmd {
+    /// Propose, project and validate a mask for a scene; writes the mask file.
+    Suggest {
+        /// Scene file.
+        scene: PathBuf,
+        /// Who proposes the mask.
+        #[arg(long, value_enum, default_value_t = ProviderArg::Heuristic)]
+        provider: ProviderArg,
+        /// With --provider labels: the label file.
+        #[arg(long)]
+        labels: Option<PathBuf>,
+        /// Output mask file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Check a mask file: project its values onto the levels (with a warning) and apply the
+    /// phase rules; a value outside [0, 1] exits 2.
+    Validate {
+        /// Mask file.
+        file: PathBuf,
+        /// The scene, for the rules that read its motion (without it the departure rule raises
+        /// Tz).
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Agreement and stability of mask files, grouped by scene and by provider/annotator.
+    Agree {
+        /// Mask files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// The mask as a readable 3 × 6 table.
+pub(crate) fn table(m: &PhaseMask) -> String {
+    let mut s = format!("{:<15}", "");
+    for a in AXES {
+        s.push_str(&format!("{a:>6}"));
+    }
+    s.push('\n');
+    for (p, row) in Phase::ALL.iter().zip(m.to_rows()) {
+        s.push_str(&format!("{:<15}", p.as_str()));
+        for v in row {
+            s.push_str(&format!("{v:>6.1}"));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn print_provenance(f: &MaskFile) {
+    if let Some(p) = &f.proposed {
+        println!("proposed:\n{}", table(p));
+    }
+    if let Some(p) = &f.projected {
+        println!("projected:\n{}", table(p));
+    }
+    println!("validated:\n{}", table(&f.phases));
+    if f.rules_fired.is_empty() {
+        println!("rules fired: none");
+    }
+    for r in &f.rules_fired {
+        println!(
+            "rule {}: {}.{} {} -> {}",
+            r.rule, r.phase, r.axis, r.from, r.to
+        );
+    }
+}
+
+fn load_scene(p: &Path) -> Result<Scene> {
+    Ok(Scene::load(p)?)
+}
+
+pub(crate) fn run(cmd: SmaskCmd) -> Result<()> {
+    match cmd {
+        SmaskCmd::Suggest {
+            scene,
+            provider,
+            labels,
+            out,
+        } => {
+            let sc = load_scene(&scene)?;
+            let f = match (provider, labels) {
+                (ProviderArg::Heuristic, None) => smask::suggest_heuristic(&sc)?,
+                (ProviderArg::Labels, Some(l)) => {
+                    let src = l.display().to_string();
+                    smask::from_labels(&sc, &MaskFile::load(&l)?, &src)?
+                }
+                (ProviderArg::Labels, None) => {
+                    return Err(bad("--provider labels needs --labels FILE"));
+                }
+                (ProviderArg::Heuristic, Some(_)) => {
+                    return Err(bad("--labels is for --provider labels"));
+                }
+            };
+            physv2a::io::write_atomic(&out, serde_json::to_string_pretty(&f)?.as_bytes())?;
+            print_provenance(&f);
+            println!("wrote {}", out.display());
+            Ok(())
+        }
+        SmaskCmd::Validate { file, scene, json } => {
+            let src = file.display().to_string();
+            let f = MaskFile::load(&file)?;
+            let sc = scene.as_deref().map(load_scene).transpose()?;
+            let (checked, projections) = smask::validate_labels(sc.as_ref(), &f, &src)?;
+            for p in &projections {
+                eprintln!(
+                    "warning: {src}: phases.{}.{}: {} is not a level; projected to {}",
+                    p.phase, p.axis, p.from, p.to
+                );
+            }
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string(&serde_json::json!({
+                        "file": src,
+                        "valid_as_written": projections.is_empty() && checked.rules_fired.is_empty(),
+                        "projections": projections,
+                        "rules_fired": checked.rules_fired,
+                        "phases": checked.phases,
+                    }))?
+                );
+            } else {
+                print_provenance(&checked);
+            }
+            Ok(())
+        }
+        SmaskCmd::Agree { files, json } => {
+            let masks: Vec<MaskFile> = files
+                .iter()
+                .map(|p| MaskFile::load(p))
+                .collect::<Result<_, _>>()?;
+            let report = smask::agree::agree(&masks).map_err(bad)?;
+            if json {
+                println!("{}", serde_json::to_string(&report)?);
+            } else {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            }
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,138 @@
+//! The S-Mask (Section IV.E, Eq. 12–13 and 22): the phase split of the object trajectory, its
+//! statistics, providers (the offline heuristic; label files), projection onto the levels and the
+//! phase rules, per-frame bounds, and agreement metrics. Below `plan` in the data flow: it reads
+//! a scene and returns data.
+
+pub mod agree;
+pub mod heuristic;
+pub mod mask;
+pub mod phases;
+pub mod rules;
+pub mod stats;
+
+pub use mask::{AXES, B_MAX_DEFAULT, LEVELS, MaskFile, PhaseMask, Provider, RuleFired, project};
+pub use phases::{Phase, PhaseSplit, SplitSource};
+pub use stats::{MotionStats, TrajectoryStats};
+
+use crate::scene::Scene;
+use crate::{Error, Result};
+
+/// The phase split and statistics of a scene's object trajectory.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Analysis {
+    /// The split used.
+    pub split: PhaseSplit,
+    /// Global and per-phase statistics under it.
+    pub stats: TrajectoryStats,
+}
+
+/// Splits the scene's object trajectory into phases and computes the statistics.
+pub fn analyse(scene: &Scene) -> Analysis {
+    let pos: Vec<crate::math::Vec3> = scene.object.iter().map(|p| p.pos).collect();
+    let split = phases::split(&pos, &scene.times, scene.file.task.phase_frames);
+    let stats = stats::trajectory_stats(&scene.object, &scene.times, &split);
+    Analysis { split, stats }
+}
+
+fn now_rfc3339() -> String {
+    jiff::Timestamp::now()
+        .round(jiff::Unit::Second)
+        .map_or_else(|_| String::new(), |t| t.to_string())
+}
+
+/// Validates `proposed` and builds the mask file with its provenance; also returns the cells
+/// the projection moved.
+fn finish(
+    scene_id: &str,
+    a: Option<&Analysis>,
+    provider: Provider,
+    proposed: &PhaseMask,
+    src: &str,
+) -> Result<(MaskFile, Vec<RuleFired>)> {
+    let still = stats::motion_stats(&[], &[]);
+    let none = TrajectoryStats {
+        global: still.clone(),
+        departure: still.clone(),
+        transport: still.clone(),
+        target_arrival: still,
+    };
+    let st = a.map_or(&none, |a| &a.stats);
+    let v = rules::validate(proposed, st)
+        .map_err(|(field, msg)| Error::invalid(src, format!("phases.{field}"), msg))?;
+    let f = MaskFile {
+        scene: scene_id.to_owned(),
+        provider,
+        annotator: None,
+        run: 0,
+        phases: v.validated,
+        proposed: Some(v.proposed),
+        projected: Some(v.projected),
+        rules_fired: v.rules_fired,
+        model: None,
+        endpoint: None,
+        prompt_sha256: None,
+        raw_reply: None,
+        notes: Default::default(),
+        created: Some(now_rfc3339()),
+        phase_frames: a.map(|a| a.split.boundaries),
+    };
+    Ok((f, v.projections))
+}
+
+/// The heuristic provider's validated mask for `scene`.
+pub fn suggest_heuristic(scene: &Scene) -> Result<MaskFile> {
+    let a = analyse(scene);
+    let (proposed, notes) = heuristic::propose(
+        &a.stats,
+        &scene.file.task.instruction,
+        scene.file.task.id.as_deref(),
+    );
+    let (mut f, _) = finish(
+        &scene.id,
+        Some(&a),
+        Provider::Heuristic,
+        &proposed,
+        "heuristic",
+    )?;
+    f.notes = notes;
+    Ok(f)
+}
+
+/// A label file, projected and validated: its `phases` become `proposed`, the rules' corrections
+/// are reported, and its provider, annotator, run, notes and creation time are kept. With a
+/// scene, a file for another scene is refused and the rules read the scene's motion; without
+/// one, the departure rule raises Tz. Also returns the cells the projection moved.
+pub fn validate_labels(
+    scene: Option<&Scene>,
+    labels: &MaskFile,
+    src: &str,
+) -> Result<(MaskFile, Vec<RuleFired>)> {
+    if let Some(sc) = scene
+        && labels.scene != sc.id
+    {
+        return Err(Error::invalid(
+            src,
+            "scene",
+            format!("\"{}\" is not the scene \"{}\"", labels.scene, sc.id),
+        ));
+    }
+    let a = scene.map(analyse);
+    let (mut f, proj) = finish(
+        &labels.scene,
+        a.as_ref(),
+        labels.provider,
+        &labels.phases,
+        src,
+    )?;
+    f.annotator = labels.annotator.clone();
+    f.run = labels.run;
+    f.notes = labels.notes.clone();
+    f.created = labels.created.clone().or(f.created);
+    f.phase_frames = f.phase_frames.or(labels.phase_frames);
+    Ok((f, proj))
+}
+
+/// [`validate_labels`] for `scene`.
+pub fn from_labels(scene: &Scene, labels: &MaskFile, src: &str) -> Result<MaskFile> {
+    Ok(validate_labels(Some(scene), labels, src)?.0)
+}
