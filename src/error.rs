@@ -38,6 +38,16 @@ pub enum Error {
         message: String,
     },
 
+    /// A remote service (the VLM endpoint) failed: unreachable, timed out, or answered with an
+    /// HTTP error after the retries. Not bad input (exit code 1).
+    #[error("{endpoint}: {message}")]
+    Remote {
+        /// The endpoint, without credentials.
+        endpoint: String,
+        /// What happened (HTTP status and the first 200 characters of the body, when any).
+        message: String,
+    },
+
     /// A value given by the user (command line, settings, scene, model file) is invalid.
     #[error("{source_name}: {field}: {message}")]
     InvalidInput {
@@ -56,6 +66,7 @@ impl Error {
         match self {
             Self::Io { action, .. } => *action == "reading",
             Self::UrdfParse { .. } | Self::UrdfModel { .. } | Self::InvalidInput { .. } => true,
+            Self::Remote { .. } => false,
         }
     }
 

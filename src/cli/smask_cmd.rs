@@ -12,6 +12,7 @@ use physv2a::smask::{self, AXES, MaskFile, Phase, PhaseMask};
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub(crate) enum ProviderArg {
     Heuristic,
+    Vlm,
     Labels,
 }
 
@@ -27,9 +28,27 @@ pub(crate) enum SmaskCmd {
         /// With --provider labels: the label file.
         #[arg(long)]
         labels: Option<PathBuf>,
+        /// Settings file (the `smask.vlm.*` keys, `refinement.b_max`).
+        #[arg(long)]
+        settings: Option<PathBuf>,
+        /// Run number, telling repeated provider runs apart (default 0; a label file keeps its
+        /// own unless this is given).
+        #[arg(long)]
+        run: Option<u64>,
         /// Output mask file.
         #[arg(long)]
         out: PathBuf,
+    },
+    /// Print the VLM prompt, or with --json the exact request body (send it with curl).
+    Prompt {
+        /// Scene file.
+        scene: PathBuf,
+        /// Settings file.
+        #[arg(long)]
+        settings: Option<PathBuf>,
+        /// Print the request body.
+        #[arg(long)]
+        json: bool,
     },
     /// Check a mask file: project its values onto the levels (with a warning) and apply the
     /// phase rules; a value outside [0, 1] exits 2.
@@ -101,11 +120,21 @@ pub(crate) fn run(cmd: SmaskCmd) -> Result<()> {
             scene,
             provider,
             labels,
+            settings,
+            run,
             out,
         } => {
             let sc = load_scene(&scene)?;
+            let settings = super::plan_cmd::load_settings(settings.as_deref())?;
             let f = match (provider, labels) {
                 (ProviderArg::Heuristic, None) => smask::suggest_heuristic(&sc)?,
+                (ProviderArg::Vlm, None) => smask::suggest_vlm(
+                    &sc,
+                    &scene.display().to_string(),
+                    scene.parent().unwrap_or(Path::new(".")),
+                    &settings,
+                    run.unwrap_or(0),
+                )?,
                 (ProviderArg::Labels, Some(l)) => {
                     let src = l.display().to_string();
                     smask::from_labels(&sc, &MaskFile::load(&l)?, &src)?
@@ -113,13 +142,50 @@ pub(crate) fn run(cmd: SmaskCmd) -> Result<()> {
                 (ProviderArg::Labels, None) => {
                     return Err(bad("--provider labels needs --labels FILE"));
                 }
-                (ProviderArg::Heuristic, Some(_)) => {
+                (_, Some(_)) => {
                     return Err(bad("--labels is for --provider labels"));
                 }
             };
+            let mut f = f;
+            if let Some(r) = run {
+                f.run = r;
+            }
             physv2a::io::write_atomic(&out, serde_json::to_string_pretty(&f)?.as_bytes())?;
             print_provenance(&f);
             println!("wrote {}", out.display());
+            Ok(())
+        }
+        SmaskCmd::Prompt {
+            scene,
+            settings,
+            json,
+        } => {
+            let sc = load_scene(&scene)?;
+            let settings = super::plan_cmd::load_settings(settings.as_deref())?;
+            let a = smask::analyse(&sc);
+            let p = smask::prompt::build(
+                &sc,
+                &scene.display().to_string(),
+                scene.parent().unwrap_or(Path::new(".")),
+                &a,
+                &settings.refinement.b_max,
+            )?;
+            if json {
+                let vs = &settings.smask.vlm;
+                let body = smask::prompt::request_body(
+                    &p,
+                    &vs.model,
+                    vs.temperature,
+                    vs.seed,
+                    smask::prompt::OutputFormat::JsonSchema,
+                );
+                println!("{}", serde_json::to_string_pretty(&body)?);
+            } else {
+                println!("[system]\n{}\n\n[user]\n{}", p.system, p.text);
+                for (path, url) in &p.images {
+                    println!("[image] {path} ({} bytes as a data URL)", url.len());
+                }
+            }
             Ok(())
         }
         SmaskCmd::Validate { file, scene, json } => {

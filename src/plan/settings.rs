@@ -239,6 +239,48 @@ impl Default for RefinementSettings {
     }
 }
 
+/// The VLM provider (any OpenAI-compatible `POST {base_url}/chat/completions` server).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VlmSettings {
+    /// Base URL up to and including `/v1` (e.g. `http://127.0.0.1:11434/v1` for Ollama).
+    pub base_url: String,
+    /// Model name.
+    pub model: String,
+    /// The *name* of the environment variable holding the API key (no header when unset).
+    pub api_key_env: String,
+    /// Timeout of one request, connect and read (s).
+    pub timeout_s: f64,
+    /// Retries on 429 / 5xx / timeouts, with backoff.
+    pub retries: u32,
+    /// Sampling temperature.
+    pub temperature: f64,
+    /// Sampling seed (servers that support it), or null.
+    pub seed: Option<u64>,
+}
+
+impl Default for VlmSettings {
+    fn default() -> Self {
+        Self {
+            base_url: "http://127.0.0.1:11434/v1".into(),
+            model: "qwen2.5vl:7b".into(),
+            api_key_env: "OPENAI_API_KEY".into(),
+            timeout_s: 60.0,
+            retries: 2,
+            temperature: 0.0,
+            seed: Some(0),
+        }
+    }
+}
+
+/// S-Mask settings.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SmaskSettings {
+    /// The VLM provider.
+    pub vlm: VlmSettings,
+}
+
 /// All planner settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -277,6 +319,8 @@ pub struct Settings {
     pub all_stages: bool,
     /// Refinement: the S-Mask bounds.
     pub refinement: RefinementSettings,
+    /// S-Mask providers.
+    pub smask: SmaskSettings,
 }
 
 impl Default for Settings {
@@ -299,6 +343,7 @@ impl Default for Settings {
             weights: ScoreWeights::default(),
             all_stages: false,
             refinement: RefinementSettings::default(),
+            smask: SmaskSettings::default(),
         }
     }
 }
@@ -447,6 +492,33 @@ impl Settings {
             let max = if k < 3 { 0.5 } else { std::f64::consts::PI };
             within(&format!("refinement.b_max[{k}]"), *v, 0.0, max)?;
         }
+        let vlm = &self.smask.vlm;
+        if !(vlm.base_url.starts_with("http://") || vlm.base_url.starts_with("https://")) {
+            return bad(
+                "smask.vlm.base_url",
+                format!("\"{}\" is not an http:// or https:// URL", vlm.base_url),
+            );
+        }
+        if vlm.model.trim().is_empty() {
+            return bad("smask.vlm.model", "is empty".into());
+        }
+        if vlm.api_key_env.is_empty()
+            || !vlm
+                .api_key_env
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_')
+        {
+            return bad(
+                "smask.vlm.api_key_env",
+                format!(
+                    "\"{}\" is not an environment variable name (the setting names the variable; it never holds the key)",
+                    vlm.api_key_env
+                ),
+            );
+        }
+        within("smask.vlm.timeout_s", vlm.timeout_s, 0.1, 600.0)?;
+        count("smask.vlm.retries", vlm.retries as usize, 0, 10)?;
+        within("smask.vlm.temperature", vlm.temperature, 0.0, 2.0)?;
         if ws_all.iter().all(|(_, v)| *v == 0.0) {
             return bad(
                 "weights",

@@ -1,5 +1,6 @@
 //! The S-Mask (Section IV.E, Eq. 12–13 and 22): the phase split of the object trajectory, its
-//! statistics, providers (the offline heuristic; label files), projection onto the levels and the
+//! statistics, the structured prompt, providers (the offline heuristic, any OpenAI-compatible
+//! VLM, label files), projection onto the levels and the
 //! phase rules, per-frame bounds, and agreement metrics. Below `plan` in the data flow: it reads
 //! a scene and returns data.
 
@@ -7,8 +8,10 @@ pub mod agree;
 pub mod heuristic;
 pub mod mask;
 pub mod phases;
+pub mod prompt;
 pub mod rules;
 pub mod stats;
+pub mod vlm;
 
 pub use mask::{AXES, B_MAX_DEFAULT, LEVELS, MaskFile, PhaseMask, Provider, RuleFired, project};
 pub use phases::{Phase, PhaseSplit, SplitSource};
@@ -135,4 +138,40 @@ pub fn validate_labels(
 /// [`validate_labels`] for `scene`.
 pub fn from_labels(scene: &Scene, labels: &MaskFile, src: &str) -> Result<MaskFile> {
     Ok(validate_labels(Some(scene), labels, src)?.0)
+}
+
+/// SHA-256 of a prompt (system text, user text, key-frame data URLs).
+pub fn prompt_sha256(p: &prompt::Prompt) -> String {
+    let urls: Vec<&str> = p.images.iter().map(|(_, u)| u.as_str()).collect();
+    crate::io::sha256_hex(
+        serde_json::to_string(&(&p.system, &p.text, urls))
+            .unwrap_or_default()
+            .as_bytes(),
+    )
+}
+
+/// The VLM provider's validated mask for `scene` (key frames relative to `scene_dir`), with its
+/// provenance: model, endpoint (without credentials), prompt hash, the raw reply, the reasons
+/// as notes, and `run`.
+pub fn suggest_vlm(
+    scene: &Scene,
+    scene_src: &str,
+    scene_dir: &std::path::Path,
+    settings: &crate::plan::Settings,
+    run: u64,
+) -> Result<MaskFile> {
+    let a = analyse(scene);
+    let p = prompt::build(scene, scene_src, scene_dir, &a, &settings.refinement.b_max)?;
+    let vs = &settings.smask.vlm;
+    let reply = vlm::call(vs, &p)?;
+    let endpoint = vlm::public_endpoint(&vs.base_url);
+    let parsed = vlm::parse_reply(&reply.content, &endpoint)?;
+    let (mut f, _) = finish(&scene.id, Some(&a), Provider::Vlm, &parsed.mask, &endpoint)?;
+    f.run = run;
+    f.model = Some(vs.model.clone());
+    f.endpoint = Some(endpoint);
+    f.prompt_sha256 = Some(prompt_sha256(&p));
+    f.raw_reply = Some(reply.content);
+    f.notes = parsed.notes;
+    Ok(f)
 }

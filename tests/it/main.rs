@@ -26,3 +26,4 @@ mod reference;
 mod scene;
 mod smask;
 mod urdf_errors;
+mod vlm;
