@@ -6,7 +6,7 @@
 //! Session versions:
 //! - 1: the first format; `ik.home` = `null` meant (and still means) the middle of the limits.
 //! - 2: `ik.home` defaults to `"auto"` (a well-conditioned home, [`crate::robot::auto_home`]);
-//!   the session carries the SHA-256 of its recording and of its scene.
+//!   the session carries the SHA-256 of its recording and of its scene, and the S-Mask used.
 //!
 //! A file with a newer `schema_version` is refused, naming the versions this build reads.
 //!
@@ -61,6 +61,10 @@ pub struct Session {
     /// SHA-256 of the recording written with this session (schema 2; none without one).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rrd_sha256: Option<String>,
+    /// The S-Mask used (validated, with its provenance); a replay uses it as stored, without
+    /// calling any provider.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mask: Option<crate::smask::MaskFile>,
 }
 
 fn scene_hash(scene: &SceneFile) -> String {
@@ -86,6 +90,7 @@ impl Session {
             method,
             timings_ms,
             rrd_sha256: None,
+            mask: None,
         }
     }
 

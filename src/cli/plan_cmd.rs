@@ -65,6 +65,9 @@ pub(crate) struct RunArgs {
     /// RealMan export: send period in ms (high-follow needs ≤ 10).
     #[arg(long, default_value_t = 10.0)]
     pub(crate) period_ms: f64,
+    /// Put an S-Mask into the trace and the recording: `heuristic`, `vlm`, or a mask FILE.
+    #[arg(long)]
+    pub(crate) smask: Option<String>,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -400,6 +403,7 @@ pub(crate) fn summary_json(t: &Trace) -> serde_json::Value {
         "diagnosis": t.diagnosis,
         "warnings": t.warnings,
         "timings_ms": t.timings_ms,
+        "smask": t.smask.as_ref().map(|s| &s.mask),
     })
 }
 
@@ -515,7 +519,7 @@ pub(crate) fn run(a: &RunArgs) -> Result<()> {
         .settings
         .as_ref()
         .map_or("default settings".to_owned(), |p| p.display().to_string());
-    let trace = plan_scene(
+    let mut trace = plan_scene(
         &scene,
         &src,
         &base,
@@ -523,6 +527,18 @@ pub(crate) fn run(a: &RunArgs) -> Result<()> {
         &settings_src,
         a.method.into(),
     )?;
+    let mask = a
+        .smask
+        .as_deref()
+        .map(|spec| super::smask_cmd::resolve_mask(spec, &scene, &a.scene, &settings))
+        .transpose()?;
+    if let Some(m) = &mask {
+        trace.smask = Some(physv2a::smask::SmaskTrace::new(
+            &scene,
+            m.clone(),
+            settings.refinement.b_max,
+        ));
+    }
     if let Some(p) = &a.trace {
         physv2a::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
     }
@@ -532,12 +548,13 @@ pub(crate) fn run(a: &RunArgs) -> Result<()> {
     }
     #[cfg(feature = "rerun")]
     if a.record.is_some() || a.viewer.serve || a.viewer.connect.is_some() || a.viewer.spawn {
-        let session = physv2a::session::Session::new(
+        let mut session = physv2a::session::Session::new(
             &scene,
             &settings,
             a.method.into(),
             trace.timings_ms.clone(),
         );
+        session.mask = mask.clone();
         super::record_cmd::emit(
             &trace,
             a.record.as_deref(),
@@ -648,7 +665,7 @@ pub(crate) fn demo(viewer: &super::record_cmd::ViewerArgs) -> Result<()> {
     let scene =
         Scene::parse(DEMO_SCENE, "assets/scenes/demo.json").context("the shipped demo scene")?;
     let settings = Settings::default();
-    let trace = plan_scene(
+    let mut trace = plan_scene(
         &scene,
         "assets/scenes/demo.json",
         Path::new("."),
@@ -656,9 +673,17 @@ pub(crate) fn demo(viewer: &super::record_cmd::ViewerArgs) -> Result<()> {
         "default settings",
         Method::M2,
     )?;
+    // The demo shows the heuristic S-Mask (offline, deterministic) and its bounds.
+    let mask = physv2a::smask::suggest_heuristic(&scene)?;
+    trace.smask = Some(physv2a::smask::SmaskTrace::new(
+        &scene,
+        mask.clone(),
+        settings.refinement.b_max,
+    ));
     print_human(&trace);
     let mut session =
         physv2a::session::Session::new(&scene, &settings, Method::M2, trace.timings_ms.clone());
+    session.mask = Some(mask);
     let dir = Path::new("sessions");
     super::record_cmd::save_session_pair(
         &dir.join("demo.session.json"),
@@ -685,7 +710,15 @@ pub(crate) fn replay(
     let src = path.display().to_string();
     let scene = Scene::from_file(session.scene.clone(), &src, &session.scene_id)?;
     let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let trace = plan_scene(&scene, &src, &base, &session.settings, &src, session.method)?;
+    let mut trace = plan_scene(&scene, &src, &base, &session.settings, &src, session.method)?;
+    // The stored mask, as it was: no provider is called.
+    if let Some(m) = &session.mask {
+        trace.smask = Some(physv2a::smask::SmaskTrace::new(
+            &scene,
+            m.clone(),
+            session.settings.refinement.b_max,
+        ));
+    }
     if let Some(p) = trace_out {
         physv2a::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
     }

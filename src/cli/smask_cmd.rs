@@ -110,6 +110,35 @@ fn print_provenance(f: &MaskFile) {
     }
 }
 
+/// The mask for `run --smask SPEC`: `heuristic`, `vlm`, or a mask file (validated for the
+/// scene, its violations corrected and reported).
+pub(crate) fn resolve_mask(
+    spec: &str,
+    scene: &Scene,
+    scene_path: &Path,
+    settings: &physv2a::plan::Settings,
+) -> Result<MaskFile> {
+    Ok(match spec {
+        "heuristic" => smask::suggest_heuristic(scene)?,
+        "vlm" => smask::suggest_vlm(
+            scene,
+            &scene_path.display().to_string(),
+            scene_path.parent().unwrap_or(Path::new(".")),
+            settings,
+            0,
+        )?,
+        file => {
+            let p = Path::new(file);
+            if !p.is_file() {
+                return Err(bad(format!(
+                    "--smask: \"{file}\" is neither heuristic, vlm nor a mask file"
+                )));
+            }
+            smask::from_labels(scene, &MaskFile::load(p)?, file)?
+        }
+    })
+}
+
 fn load_scene(p: &Path) -> Result<Scene> {
     Ok(Scene::load(p)?)
 }

@@ -282,6 +282,7 @@ impl Planner<'_> {
             selected_ellipsoids,
             warnings,
             timings_ms: timings,
+            smask: None,
         })
     }
 }

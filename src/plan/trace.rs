@@ -345,6 +345,10 @@ pub struct Trace {
     /// Time per stage (ms, summed over candidates; `total` is wall clock). Excluded from
     /// determinism comparisons.
     pub timings_ms: BTreeMap<String, f64>,
+    /// The S-Mask used with this run (validated, with its provenance, phase split, statistics
+    /// and per-frame bounds), when one was requested.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub smask: Option<crate::smask::SmaskTrace>,
 }
 
 /// The translational velocity-manipulability ellipsoid at one waypoint: from the SVD of the

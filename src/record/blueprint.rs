@@ -18,11 +18,23 @@ pub fn default_blueprint(t: &Trace) -> Blueprint {
     let reasons = TextDocumentView::new("Reasons").with_origin("/gate/reasons");
     let log = TextLogView::new("Rejections").with_origin("/gate/log");
     let diagnosis = TextDocumentView::new("Diagnosis").with_origin("/diagnosis");
-    let text: Vec<ContainerLike> = if t.diagnosis.is_some() {
+    let mut text: Vec<ContainerLike> = if t.diagnosis.is_some() {
         vec![diagnosis.into(), reasons.into(), log.into()]
     } else {
         vec![reasons.into(), log.into(), diagnosis.into()]
     };
+    if t.smask.is_some() {
+        text.push(
+            TextDocumentView::new("S-Mask")
+                .with_origin("/smask/table")
+                .into(),
+        );
+        text.push(
+            TimeSeriesView::new("S-Mask bounds (mm, °)")
+                .with_origin("/smask/series")
+                .into(),
+        );
+    }
     let right = Vertical::new([
         Horizontal::new([map.into(), funnel.into()]).into(),
         series.into(),

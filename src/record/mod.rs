@@ -23,11 +23,16 @@
 //! | `/singularity_map/…` | Points2D, LineStrips2D | worst σ_min(J_s) vs log10 κ per candidate |
 //! | `/selected/series/…` | Scalars on `frame` | σ_min, log10 κ, joint-limit margin, joint angles |
 //! | `/diagnosis` | TextDocument | the whole-scene diagnosis, when it fired |
+//! | `/smask/table` | TextDocument | the S-Mask 3 × 6 table: validated, proposed, projected, rules fired, notes |
+//! | `/smask/phases` | TextLog on `frame` | the start of each phase |
+//! | `/smask/series/{phase,bound_Tx…bound_Rz}` | Scalars on `frame` | phase index; per-frame bounds (mm, °) |
+//! | `/world/selected/smask_bounds` | Boxes3D on `frame` | translational bounds around the selected TCP |
 //!
 //! Later slices add `/world/after/…` (refined trajectory) beside `/world/before/…`.
 
 mod blueprint;
 mod gate;
+mod smask;
 mod world;
 
 use std::path::Path;
@@ -56,6 +61,7 @@ pub fn record(
 ) -> Result<()> {
     world::log_world(rec, trace, robot).map_err(rr_err)?;
     gate::log_gate(rec, trace).map_err(rr_err)?;
+    smask::log_smask(rec, trace).map_err(rr_err)?;
     Ok(())
 }
 

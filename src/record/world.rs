@@ -185,7 +185,7 @@ pub(crate) fn log_world(
             "world/selected/tcp",
             [frames.clone(), secs.clone()],
             Points3D::new(c.tcp.iter().map(|r| p3(r)))
-                .with_radii(vec![0.01; n])
+                .with_radii(vec![0.004; n])
                 .with_colors(vec![Color::from_rgb(255, 255, 255); n])
                 .columns_of_unit_batches()?,
         )?;

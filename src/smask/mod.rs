@@ -175,3 +175,35 @@ pub fn suggest_vlm(
     f.notes = parsed.notes;
     Ok(f)
 }
+
+/// The S-Mask as the trace holds it: the mask file (validated values and provenance), the
+/// phase split and statistics it was validated against, and the per-frame bounds
+/// `b^max (1 − s)` (Eq. 13), base frame, `[Tx, Ty, Tz]` in m then `[Rx, Ry, Rz]` in rad.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SmaskTrace {
+    /// The mask file.
+    pub mask: MaskFile,
+    /// The phase split.
+    pub split: PhaseSplit,
+    /// The statistics.
+    pub stats: TrajectoryStats,
+    /// `b^max` used.
+    pub b_max: [f64; 6],
+    /// Bounds per frame.
+    pub bounds: Vec<[f64; 6]>,
+}
+
+impl SmaskTrace {
+    /// For `mask` (already validated for `scene`) with `b_max`.
+    pub fn new(scene: &Scene, mask: MaskFile, b_max: [f64; 6]) -> Self {
+        let a = analyse(scene);
+        let bounds = mask.phases.bounds(&a.split, &b_max);
+        Self {
+            mask,
+            split: a.split,
+            stats: a.stats,
+            b_max,
+            bounds,
+        }
+    }
+}

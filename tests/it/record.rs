@@ -151,3 +151,29 @@ fn a_scene_without_selection_still_records() {
     assert!(stats.contains_key("/gate/reasons"));
     assert!(!stats.contains_key("/world/selected/ellipsoid"));
 }
+
+#[test]
+fn the_smask_is_recorded_as_a_table_phase_marks_bounds_and_boxes() {
+    let (scene, mut t) = demo_trace();
+    let mask = physv2a::smask::suggest_heuristic(&scene).unwrap();
+    let s = physv2a::smask::SmaskTrace::new(&scene, mask, physv2a::smask::B_MAX_DEFAULT);
+    let n = s.bounds.len();
+    t.smask = Some(s);
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("m.rrd");
+    physv2a::record::save_rrd(&t, None, &p, &physv2a::record::recording_id_for("m")).unwrap();
+    let stats = decode(&p);
+    let get = |k: &str| stats.get(k).cloned().unwrap_or_default();
+    assert!(get("/smask/table").archetypes.contains("TextDocument"));
+    assert!(get("/smask/phases").archetypes.contains("TextLog"));
+    assert!(get("/smask/phases").rows >= 3);
+    for axis in physv2a::smask::AXES {
+        let e = get(&format!("/smask/series/bound_{axis}"));
+        assert!(
+            e.archetypes.contains("Scalars") && e.rows >= n,
+            "{axis}: {e:?}"
+        );
+    }
+    let b = get("/world/selected/smask_bounds");
+    assert!(b.archetypes.contains("Boxes3D") && b.rows >= n, "{b:?}");
+}

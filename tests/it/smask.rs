@@ -343,3 +343,59 @@ fn smask_cli_suggest_validate_agree() {
         "{j}"
     );
 }
+
+#[test]
+fn run_puts_the_mask_into_the_trace_and_sessions_replay_it_without_a_provider() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, out, err) = run(&[
+        "run",
+        &asset("scenes/peg.json"),
+        "--smask",
+        "heuristic",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(j["smask"]["provider"], "heuristic");
+    assert!(j["smask"]["phases"]["target_arrival"]["Tz"].is_number());
+    // A mask file for another scene is refused.
+    let m = dir.path().join("tray.mask.json");
+    let (code, _, err) = run(&[
+        "smask",
+        "suggest",
+        &asset("scenes/tray.json"),
+        "--out",
+        m.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = run(&[
+        "run",
+        &asset("scenes/peg.json"),
+        "--smask",
+        m.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("scene"), "{err}");
+    // The demo session stores its mask; a replay's trace carries the same one.
+    let o = Command::new(env!("CARGO_BIN_EXE_physv2a"))
+        .arg("demo")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let sp = dir.path().join("sessions/demo.session.json");
+    let (session, _) = physv2a::session::Session::load(&sp).unwrap();
+    let stored = session.mask.expect("the demo stores its mask");
+    let tr = dir.path().join("t.json");
+    let (code, _, err) = run(&[
+        "replay",
+        sp.to_str().unwrap(),
+        "--trace",
+        tr.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // (The trace is read as plain JSON: an infinite κ is written as null.)
+    let t: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&tr).unwrap()).unwrap();
+    assert_eq!(t["smask"]["mask"], serde_json::to_value(&stored).unwrap());
+}
