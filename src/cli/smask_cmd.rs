@@ -22,9 +22,9 @@ pub(crate) enum SmaskCmd {
     Suggest {
         /// Scene file.
         scene: PathBuf,
-        /// Who proposes the mask.
-        #[arg(long, value_enum, default_value_t = ProviderArg::Heuristic)]
-        provider: ProviderArg,
+        /// Who proposes the mask (default: the `smask.provider` setting, `heuristic`).
+        #[arg(long, value_enum)]
+        provider: Option<ProviderArg>,
         /// With --provider labels: the label file.
         #[arg(long)]
         labels: Option<PathBuf>,
@@ -155,6 +155,10 @@ pub(crate) fn run(cmd: SmaskCmd) -> Result<()> {
         } => {
             let sc = load_scene(&scene)?;
             let settings = super::plan_cmd::load_settings(settings.as_deref())?;
+            let provider = provider.unwrap_or(match settings.smask.provider {
+                physv2a::plan::settings::ProviderChoice::Heuristic => ProviderArg::Heuristic,
+                physv2a::plan::settings::ProviderChoice::Vlm => ProviderArg::Vlm,
+            });
             let f = match (provider, labels) {
                 (ProviderArg::Heuristic, None) => smask::suggest_heuristic(&sc)?,
                 (ProviderArg::Vlm, None) => smask::suggest_vlm(

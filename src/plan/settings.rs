@@ -273,10 +273,23 @@ impl Default for VlmSettings {
     }
 }
 
+/// Which provider `smask suggest` uses when `--provider` is not given.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProviderChoice {
+    /// The offline heuristic.
+    #[default]
+    Heuristic,
+    /// The VLM of `smask.vlm`.
+    Vlm,
+}
+
 /// S-Mask settings.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SmaskSettings {
+    /// The default provider (`heuristic` or `vlm`; a label file is always named explicitly).
+    pub provider: ProviderChoice,
     /// The VLM provider.
     pub vlm: VlmSettings,
 }

@@ -82,23 +82,173 @@ fn finish(
     Ok((f, v.projections))
 }
 
+/// What a provider proposes, before projection and the rules, with its provenance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Proposal {
+    /// Values in [0, 1], not yet projected.
+    pub mask: PhaseMask,
+    /// Why, per cell (phase → axis → text).
+    pub notes: std::collections::BTreeMap<String, std::collections::BTreeMap<String, String>>,
+    /// Provider id.
+    pub provider: Provider,
+    /// Annotator, for label files.
+    pub annotator: Option<String>,
+    /// Run number.
+    pub run: u64,
+    /// Model (VLM).
+    pub model: Option<String>,
+    /// Endpoint without credentials (VLM).
+    pub endpoint: Option<String>,
+    /// Prompt hash (VLM).
+    pub prompt_sha256: Option<String>,
+    /// The reply as received (VLM).
+    pub raw_reply: Option<String>,
+    /// Creation time kept from a label file.
+    pub created: Option<String>,
+}
+
+impl Proposal {
+    fn new(provider: Provider, mask: PhaseMask) -> Self {
+        Self {
+            mask,
+            notes: Default::default(),
+            provider,
+            annotator: None,
+            run: 0,
+            model: None,
+            endpoint: None,
+            prompt_sha256: None,
+            raw_reply: None,
+            created: None,
+        }
+    }
+}
+
+/// An S-Mask provider: proposes a mask for a scene from its analysis. Projection and the rules
+/// are applied by [`suggest`], the same for every provider.
+pub trait MaskProvider {
+    /// Where errors in the proposal are reported (a file, an endpoint).
+    fn source(&self) -> String;
+    /// The proposal.
+    fn propose(&self, scene: &Scene, a: &Analysis) -> Result<Proposal>;
+}
+
+/// The offline rules of [`heuristic`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct HeuristicProvider;
+
+impl MaskProvider for HeuristicProvider {
+    fn source(&self) -> String {
+        "heuristic".into()
+    }
+
+    fn propose(&self, scene: &Scene, a: &Analysis) -> Result<Proposal> {
+        let (mask, notes) = heuristic::propose(
+            &a.stats,
+            &scene.file.task.instruction,
+            scene.file.task.id.as_deref(),
+        );
+        Ok(Proposal {
+            notes,
+            ..Proposal::new(Provider::Heuristic, mask)
+        })
+    }
+}
+
+/// A label file (by hand, an annotator or another tool) for the scene it names.
+#[derive(Clone, Copy, Debug)]
+pub struct LabelsProvider<'a> {
+    /// The file.
+    pub file: &'a MaskFile,
+    /// Its path, for errors.
+    pub src: &'a str,
+}
+
+impl MaskProvider for LabelsProvider<'_> {
+    fn source(&self) -> String {
+        self.src.to_owned()
+    }
+
+    fn propose(&self, scene: &Scene, _: &Analysis) -> Result<Proposal> {
+        let l = self.file;
+        if l.scene != scene.id {
+            return Err(Error::invalid(
+                self.src,
+                "scene",
+                format!("\"{}\" is not the scene \"{}\"", l.scene, scene.id),
+            ));
+        }
+        Ok(Proposal {
+            notes: l.notes.clone(),
+            annotator: l.annotator.clone(),
+            run: l.run,
+            model: l.model.clone(),
+            endpoint: l.endpoint.clone(),
+            prompt_sha256: l.prompt_sha256.clone(),
+            raw_reply: l.raw_reply.clone(),
+            created: l.created.clone(),
+            ..Proposal::new(l.provider, l.phases)
+        })
+    }
+}
+
+/// Any OpenAI-compatible VLM ([`vlm`]), with the structured [`prompt`].
+#[derive(Clone, Debug)]
+pub struct VlmProvider<'a> {
+    /// Endpoint, model, key variable, timeouts.
+    pub settings: &'a crate::plan::settings::VlmSettings,
+    /// `b^max`, stated in the prompt.
+    pub b_max: [f64; 6],
+    /// The scene's path (errors about key frames name it).
+    pub scene_src: &'a str,
+    /// Key-frame paths are relative to this folder.
+    pub scene_dir: &'a std::path::Path,
+    /// Run number.
+    pub run: u64,
+}
+
+impl MaskProvider for VlmProvider<'_> {
+    fn source(&self) -> String {
+        vlm::public_endpoint(&self.settings.base_url)
+    }
+
+    fn propose(&self, scene: &Scene, a: &Analysis) -> Result<Proposal> {
+        let p = prompt::build(scene, self.scene_src, self.scene_dir, a, &self.b_max)?;
+        let reply = vlm::call(self.settings, &p)?;
+        let endpoint = self.source();
+        let parsed = vlm::parse_reply(&reply.content, &endpoint)?;
+        Ok(Proposal {
+            notes: parsed.notes,
+            run: self.run,
+            model: Some(self.settings.model.clone()),
+            endpoint: Some(endpoint),
+            prompt_sha256: Some(prompt_sha256(&p)),
+            raw_reply: Some(reply.content),
+            ..Proposal::new(Provider::Vlm, parsed.mask)
+        })
+    }
+}
+
+/// Analyses the scene, asks `provider`, projects and validates the proposal, and returns the mask
+/// file with its provenance (proposed → projected → validated, rules fired).
+pub fn suggest(provider: &dyn MaskProvider, scene: &Scene) -> Result<MaskFile> {
+    let a = analyse(scene);
+    let p = provider.propose(scene, &a)?;
+    let (mut f, _) = finish(&scene.id, Some(&a), p.provider, &p.mask, &provider.source())?;
+    f.annotator = p.annotator;
+    f.run = p.run;
+    f.model = p.model;
+    f.endpoint = p.endpoint;
+    f.prompt_sha256 = p.prompt_sha256;
+    f.raw_reply = p.raw_reply;
+    f.notes = p.notes;
+    f.created = p.created.or(f.created);
+    Ok(f)
+}
+
 /// The heuristic provider's validated mask for `scene`.
 pub fn suggest_heuristic(scene: &Scene) -> Result<MaskFile> {
-    let a = analyse(scene);
-    let (proposed, notes) = heuristic::propose(
-        &a.stats,
-        &scene.file.task.instruction,
-        scene.file.task.id.as_deref(),
-    );
-    let (mut f, _) = finish(
-        &scene.id,
-        Some(&a),
-        Provider::Heuristic,
-        &proposed,
-        "heuristic",
-    )?;
-    f.notes = notes;
-    Ok(f)
+    suggest(&HeuristicProvider, scene)
 }
 
 /// A label file, projected and validated: its `phases` become `proposed`, the rules' corrections
@@ -135,9 +285,9 @@ pub fn validate_labels(
     Ok((f, proj))
 }
 
-/// [`validate_labels`] for `scene`.
+/// A label file for `scene` through [`LabelsProvider`].
 pub fn from_labels(scene: &Scene, labels: &MaskFile, src: &str) -> Result<MaskFile> {
-    Ok(validate_labels(Some(scene), labels, src)?.0)
+    suggest(&LabelsProvider { file: labels, src }, scene)
 }
 
 /// SHA-256 of a prompt (system text, user text, key-frame data URLs).
@@ -160,20 +310,14 @@ pub fn suggest_vlm(
     settings: &crate::plan::Settings,
     run: u64,
 ) -> Result<MaskFile> {
-    let a = analyse(scene);
-    let p = prompt::build(scene, scene_src, scene_dir, &a, &settings.refinement.b_max)?;
-    let vs = &settings.smask.vlm;
-    let reply = vlm::call(vs, &p)?;
-    let endpoint = vlm::public_endpoint(&vs.base_url);
-    let parsed = vlm::parse_reply(&reply.content, &endpoint)?;
-    let (mut f, _) = finish(&scene.id, Some(&a), Provider::Vlm, &parsed.mask, &endpoint)?;
-    f.run = run;
-    f.model = Some(vs.model.clone());
-    f.endpoint = Some(endpoint);
-    f.prompt_sha256 = Some(prompt_sha256(&p));
-    f.raw_reply = Some(reply.content);
-    f.notes = parsed.notes;
-    Ok(f)
+    let p = VlmProvider {
+        settings: &settings.smask.vlm,
+        b_max: settings.refinement.b_max,
+        scene_src,
+        scene_dir,
+        run,
+    };
+    suggest(&p, scene)
 }
 
 /// The S-Mask as the trace holds it: the mask file (validated values and provenance), the

@@ -275,3 +275,36 @@ fn prompt_json_is_the_exact_request_body() {
     }
     assert_eq!(body["response_format"]["json_schema"]["strict"], true);
 }
+
+#[test]
+fn key_frames_go_as_data_urls_and_a_missing_one_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut scene: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(asset("scenes/peg.json")).unwrap()).unwrap();
+    scene["task"]["key_frames"] = serde_json::json!(["frames/000.png"]);
+    std::fs::create_dir_all(dir.path().join("frames")).unwrap();
+    std::fs::write(dir.path().join("frames/000.png"), b"\x89PNG\r\n\x1a\nfake").unwrap();
+    let sp = dir.path().join("s.json");
+    std::fs::write(&sp, scene.to_string()).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_physv2a"))
+        .args(["smask", "prompt", sp.to_str().unwrap(), "--json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let body: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let url = body["messages"][1]["content"][1]["image_url"]["url"]
+        .as_str()
+        .unwrap();
+    assert_eq!(url, "data:image/png;base64,iVBORw0KGgpmYWtl");
+    std::fs::remove_file(dir.path().join("frames/000.png")).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_physv2a"))
+        .args(["smask", "prompt", sp.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("s.json") && err.contains("task.key_frames[0]"),
+        "{err}"
+    );
+}
