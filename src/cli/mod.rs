@@ -6,10 +6,12 @@
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
 mod args;
-mod plan_cmd;
 mod qgmm_cmd;
 mod record_cmd;
 mod robot_cmd;
+mod run_cmd;
+mod scene_cmd;
+mod session_cmd;
 mod smask_cmd;
 
 use std::process::ExitCode;
@@ -48,7 +50,7 @@ enum Command {
     #[command(subcommand)]
     Qgmm(qgmm_cmd::QgmmCmd),
     /// Plan a scene: fusion, reachability gate, score, selection.
-    Run(plan_cmd::RunArgs),
+    Run(run_cmd::RunArgs),
     /// Run the full pipeline on the shipped demo scene; writes sessions/demo.rrd and
     /// sessions/demo.session.json.
     Demo {
@@ -77,7 +79,7 @@ enum Command {
     Settings,
     /// Scene files: validate, synthesise.
     #[command(subcommand)]
-    Scene(plan_cmd::SceneCmd),
+    Scene(scene_cmd::SceneCmd),
     /// S-Masks: suggest (heuristic or labels), validate, agreement.
     #[command(subcommand)]
     Smask(smask_cmd::SmaskCmd),
@@ -158,17 +160,17 @@ pub(crate) fn main() -> ExitCode {
     let result = match cli.command {
         Command::Robot(cmd) => robot_cmd::run(cmd),
         Command::Qgmm(cmd) => qgmm_cmd::run(cmd),
-        Command::Run(a) => plan_cmd::run(&a),
-        Command::Demo { viewer } => plan_cmd::demo(&viewer),
+        Command::Run(a) => run_cmd::run(&a),
+        Command::Demo { viewer } => session_cmd::demo(&viewer),
         Command::Replay {
             session,
             record,
             trace,
             json,
             viewer,
-        } => plan_cmd::replay(&session, record.as_deref(), trace.as_deref(), json, &viewer),
-        Command::Settings => plan_cmd::settings_cmd(),
-        Command::Scene(cmd) => plan_cmd::scene(cmd),
+        } => session_cmd::replay(&session, record.as_deref(), trace.as_deref(), json, &viewer),
+        Command::Settings => run_cmd::settings_cmd(),
+        Command::Scene(cmd) => scene_cmd::scene(cmd),
         Command::Smask(cmd) => smask_cmd::run(cmd),
     };
     match result {

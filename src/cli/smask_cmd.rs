@@ -154,7 +154,7 @@ pub(crate) fn run(cmd: SmaskCmd) -> Result<()> {
             out,
         } => {
             let sc = load_scene(&scene)?;
-            let settings = super::plan_cmd::load_settings(settings.as_deref())?;
+            let settings = super::run_cmd::load_settings(settings.as_deref())?;
             let provider = provider.unwrap_or(match settings.smask.provider {
                 physv2a::plan::settings::ProviderChoice::Heuristic => ProviderArg::Heuristic,
                 physv2a::plan::settings::ProviderChoice::Vlm => ProviderArg::Vlm,
@@ -194,7 +194,7 @@ pub(crate) fn run(cmd: SmaskCmd) -> Result<()> {
             json,
         } => {
             let sc = load_scene(&scene)?;
-            let settings = super::plan_cmd::load_settings(settings.as_deref())?;
+            let settings = super::run_cmd::load_settings(settings.as_deref())?;
             let a = smask::analyse(&sc);
             let p = smask::prompt::build(
                 &sc,

@@ -1,0 +1,236 @@
+//! `physv2a scene validate|synth|import`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use clap::{Args, Subcommand};
+use serde_json::json;
+
+use super::bad;
+use physv2a::scene::{Scene, synth};
+
+#[derive(Subcommand, Debug)]
+pub(crate) enum SceneCmd {
+    /// Validate a scene file and report what it holds.
+    Validate {
+        /// Scene file.
+        file: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Build a scene from upstream perception files: a FoundationPose/BundleSDF `ob_in_cam`
+    /// folder + camera-to-base transform + fps, and GraspGen YAML or graspnet/AnyGrasp .npy grasps.
+    Import(ImportArgs),
+    /// Generate a synthetic tabletop scene (book, bowl, peg, tray).
+    Synth {
+        /// Task id.
+        #[arg(long)]
+        task: String,
+        /// Seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct ImportArgs {
+    /// Folder of `T_cam_obj` 4×4 text files (FoundationPose/BundleSDF `ob_in_cam/`).
+    #[arg(long)]
+    object_poses: PathBuf,
+    /// Frame rate of the pose files (frames are ordered by file name).
+    #[arg(long)]
+    fps: f64,
+    /// `base_from_camera`: 4×4 text, or JSON/YAML {translation, rotation_xyzw, parent, child}.
+    #[arg(long)]
+    cam_to_base: PathBuf,
+    /// GraspGen `isaac_grasp` YAML (gripper base poses, +z approach, +x closing).
+    #[arg(long, conflicts_with = "graspnet")]
+    graspgen: Option<PathBuf>,
+    /// GraspGen gripper depth base → TCP (m; franka_panda 0.10527314).
+    #[arg(long, default_value_t = 0.10527314)]
+    gripper_depth: f64,
+    /// graspnetAPI/AnyGrasp `.npy` (N×17; +x approach, +y closing, centre origin; camera frame).
+    #[arg(long, conflicts_with = "contact_graspnet")]
+    graspnet: Option<PathBuf>,
+    /// Contact-GraspNet `predictions_*.npz`, unsegmented (key -1; panda_hand base, +z approach,
+    /// +x closing, TCP 0.1034 m along z; camera frame).
+    #[arg(long, conflicts_with = "graspgen")]
+    contact_graspnet: Option<PathBuf>,
+    /// Frame of the grasps: `object` (GraspGen mesh demo default) or `camera`.
+    #[arg(long)]
+    grasp_frame: Option<String>,
+    /// With camera-frame grasps: the frame index whose camera image they were predicted on.
+    #[arg(long, default_value_t = 0)]
+    grasp_camera_frame: usize,
+    /// Robot of the scene.
+    #[arg(long, default_value = "rm75")]
+    robot: String,
+    /// Task instruction text.
+    #[arg(long, default_value = "")]
+    instruction: String,
+    /// Output scene file.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn import(a: &ImportArgs) -> Result<()> {
+    use physv2a::scene::import;
+    if !(a.fps.is_finite() && a.fps > 0.0) {
+        return Err(bad(format!(
+            "--fps: {} is not a positive frame rate",
+            a.fps
+        )));
+    }
+    let base_from_cam = import::load_extrinsics(&a.cam_to_base)?;
+    let (_names, cam_from_obj) = import::load_ob_in_cam(&a.object_poses)?;
+    let object: Vec<physv2a::math::Pose> =
+        cam_from_obj.iter().map(|p| base_from_cam.mul(p)).collect();
+    let (grasps, default_frame) = match (&a.graspgen, &a.graspnet, &a.contact_graspnet) {
+        (Some(p), None, None) => (import::load_graspgen_yaml(p, a.gripper_depth)?, "object"),
+        (None, Some(p), None) => (import::load_graspnet_npy(p)?, "camera"),
+        (None, None, Some(p)) => (import::load_contact_graspnet_npz(p)?, "camera"),
+        (None, None, None) => (Vec::new(), "object"),
+        _ => {
+            return Err(bad(
+                "give one of --graspgen, --graspnet or --contact-graspnet",
+            ));
+        }
+    };
+    let frame = a.grasp_frame.as_deref().unwrap_or(default_frame);
+    let k = a.grasp_camera_frame;
+    if k >= object.len() {
+        return Err(bad(format!(
+            "--grasp-camera-frame: {k} is past the last frame ({})",
+            object.len() - 1
+        )));
+    }
+    // Canonical grasps at frame 0 in the base frame.
+    let to_base = |g: &physv2a::math::Pose| -> Result<physv2a::math::Pose> {
+        Ok(match frame {
+            "object" => object[0].mul(g),
+            "camera" => object[0].mul(&cam_from_obj[k].inverse()).mul(g),
+            other => {
+                return Err(bad(format!(
+                    "--grasp-frame: \"{other}\" is not object or camera"
+                )));
+            }
+        })
+    };
+    let mut gfiles = Vec::with_capacity(grasps.len());
+    for g in &grasps {
+        gfiles.push(physv2a::scene::GraspFile {
+            pose: physv2a::scene::PoseFile::from_pose(&to_base(&g.pose)?),
+            confidence: g.confidence,
+            width_m: g.width_m,
+            source_id: Some(g.source_id.clone()),
+        });
+    }
+    // The robot: a shipped name, or a URDF file (stored as an absolute path, since the scene
+    // may be read from another directory).
+    let robot_file = if physv2a::robot::SHIPPED_NAMES.contains(&a.robot.as_str()) {
+        physv2a::scene::RobotFile {
+            name: Some(a.robot.clone()),
+            ..Default::default()
+        }
+    } else if Path::new(&a.robot).is_file() {
+        let abs = std::fs::canonicalize(&a.robot)
+            .map_err(|e| bad(format!("--robot: {}: {e}", a.robot)))?;
+        physv2a::scene::RobotFile {
+            urdf: Some(abs.display().to_string()),
+            ..Default::default()
+        }
+    } else {
+        return Err(bad(format!(
+            "--robot: \"{}\" is neither a shipped robot ({}) nor a URDF file",
+            a.robot,
+            physv2a::robot::SHIPPED_NAMES.join(", ")
+        )));
+    };
+    let file = physv2a::scene::SceneFile {
+        schema_version: physv2a::scene::SCHEMA_VERSION,
+        id: a.out.file_stem().map(|s| s.to_string_lossy().into_owned()),
+        robot: robot_file,
+        table_z: 0.0,
+        trajectory: object
+            .iter()
+            .enumerate()
+            .map(|(i, p)| physv2a::scene::TrajectoryFrameFile {
+                t: i as f64 / a.fps,
+                pose: physv2a::scene::PoseFile::from_pose(p),
+            })
+            .collect(),
+        grasps: gfiles,
+        task: physv2a::scene::TaskFile {
+            instruction: a.instruction.clone(),
+            ..Default::default()
+        },
+    };
+    // Validate through the same path as every scene (and `scene validate`) before writing.
+    let out_src = a.out.display().to_string();
+    let scene = Scene::from_file(file.clone(), &out_src, "imported")?;
+    scene.robot_model(Path::new("."), &out_src)?;
+    physv2a::io::write_atomic(&a.out, serde_json::to_string_pretty(&file)?.as_bytes())?;
+    println!(
+        "wrote {} ({} frames, {} grasps in the {frame} frame)",
+        a.out.display(),
+        file.trajectory.len(),
+        file.grasps.len()
+    );
+    Ok(())
+}
+
+pub(crate) fn scene(cmd: SceneCmd) -> Result<()> {
+    match cmd {
+        SceneCmd::Validate { file, json } => {
+            let s = Scene::load(&file)?;
+            let src = file.display().to_string();
+            let base = file.parent().unwrap_or(Path::new(".")).to_path_buf();
+            let model = s.robot_model(&base, &src)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string(&json!({
+                        "valid": true, "id": s.id, "frames": s.frames(), "grasps": s.grasps.len(),
+                        "duration_s": s.times[s.times.len() - 1] - s.times[0], "robot": model.origin, "tip": model.tip_link,
+                        "task": s.file.task.id, "warnings": s.warnings,
+                    }))?
+                );
+            } else {
+                println!(
+                    "{src}: valid scene {} — {} frames over {:.2} s, {} grasp candidates, robot {} (tip {})",
+                    s.id,
+                    s.frames(),
+                    s.times[s.times.len() - 1] - s.times[0],
+                    s.grasps.len(),
+                    model.origin,
+                    model.tip_link
+                );
+                for w in &s.warnings {
+                    println!("warning: {w}");
+                }
+            }
+            Ok(())
+        }
+        SceneCmd::Import(a) => import(&a),
+        SceneCmd::Synth { task, seed, out } => {
+            let f = synth::generate(&task, seed).ok_or_else(|| {
+                bad(format!(
+                    "--task: \"{task}\" is not one of {}",
+                    synth::TASKS.join(", ")
+                ))
+            })?;
+            physv2a::io::write_atomic(&out, serde_json::to_string_pretty(&f)?.as_bytes())?;
+            println!(
+                "wrote {} ({} frames, {} grasps)",
+                out.display(),
+                f.trajectory.len(),
+                f.grasps.len()
+            );
+            Ok(())
+        }
+    }
+}

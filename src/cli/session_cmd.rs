@@ -1,0 +1,99 @@
+//! `physv2a demo` and `replay`: sessions written and re-run.
+
+use std::path::Path;
+
+use anyhow::{Context as _, Result};
+
+use physv2a::plan::{Method, Settings};
+use physv2a::scene::Scene;
+
+use super::run_cmd::{plan_scene, print_human, summary_json};
+
+/// The shipped demo scene.
+pub(crate) const DEMO_SCENE: &str = include_str!("../../assets/scenes/demo.json");
+
+/// Runs the shipped demo scene; writes `sessions/demo.rrd` and `sessions/demo.session.json`.
+pub(crate) fn demo(viewer: &super::record_cmd::ViewerArgs) -> Result<()> {
+    let scene =
+        Scene::parse(DEMO_SCENE, "assets/scenes/demo.json").context("the shipped demo scene")?;
+    let settings = Settings::default();
+    let mut trace = plan_scene(
+        &scene,
+        "assets/scenes/demo.json",
+        Path::new("."),
+        &settings,
+        "default settings",
+        Method::M2,
+    )?;
+    // The demo shows the heuristic S-Mask (offline, deterministic) and its bounds.
+    let mask = physv2a::smask::suggest_heuristic(&scene)?;
+    trace.smask = Some(physv2a::smask::SmaskTrace::new(
+        &scene,
+        mask.clone(),
+        settings.refinement.b_max,
+    ));
+    print_human(&trace);
+    let mut session =
+        physv2a::session::Session::new(&scene, &settings, Method::M2, trace.timings_ms.clone());
+    session.mask = Some(mask);
+    let dir = Path::new("sessions");
+    super::record_cmd::save_session_pair(
+        &dir.join("demo.session.json"),
+        &mut session,
+        Some(&trace),
+    )?;
+    #[cfg(feature = "rerun")]
+    super::record_cmd::emit(&trace, None, &session.recording_id(), viewer)?;
+    #[cfg(not(feature = "rerun"))]
+    let _ = viewer;
+    println!("session: {}", dir.join("demo.session.json").display());
+    Ok(())
+}
+
+/// Re-runs a saved session; the trace (without timings) is identical.
+pub(crate) fn replay(
+    path: &Path,
+    record: Option<&Path>,
+    trace_out: Option<&Path>,
+    json: bool,
+    viewer: &super::record_cmd::ViewerArgs,
+) -> Result<()> {
+    let session = super::record_cmd::load_session(path)?;
+    let src = path.display().to_string();
+    let scene = Scene::from_file(session.scene.clone(), &src, &session.scene_id)?;
+    let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let mut trace = plan_scene(&scene, &src, &base, &session.settings, &src, session.method)?;
+    // The stored mask, as it was: no provider is called.
+    if let Some(m) = &session.mask {
+        trace.smask = Some(physv2a::smask::SmaskTrace::new(
+            &scene,
+            m.clone(),
+            session.settings.refinement.b_max,
+        ));
+    }
+    if let Some(p) = trace_out {
+        physv2a::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
+    }
+    #[cfg(feature = "rerun")]
+    {
+        // Record the original run's timings so the replayed .rrd equals the original.
+        let mut recorded = trace.clone();
+        if !session.timings_ms.is_empty() {
+            recorded.timings_ms = session.timings_ms.clone();
+        }
+        super::record_cmd::emit(&recorded, record, &session.recording_id(), viewer)?;
+    }
+    #[cfg(not(feature = "rerun"))]
+    {
+        let _ = viewer;
+        if record.is_some() {
+            return Err(super::bad("--record: this build has no Rerun support"));
+        }
+    }
+    if json {
+        println!("{}", serde_json::to_string(&summary_json(&trace))?);
+    } else {
+        print_human(&trace);
+    }
+    Ok(())
+}
