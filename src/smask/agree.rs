@@ -225,12 +225,27 @@ pub struct Agreement {
     /// Between annotators (pairwise, pooled).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub weighted_kappa: Option<Metric>,
-    /// Each machine provider against the human consensus.
+    /// Every machine provider's cells against the human consensus (pooled over providers):
+    /// `cell_accuracy`, `one_step_accuracy`, `mae`, `critical_f1` at this level.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub provider_vs_consensus: Option<VersusReference>,
+    /// Repeated runs of the machine providers (pooled over providers).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stability: Option<Stability>,
+    /// The same two per machine provider.
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
-    pub versus_consensus: BTreeMap<String, VersusReference>,
-    /// Repeated runs of each machine provider.
-    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
-    pub stability: BTreeMap<String, Stability>,
+    pub by_provider: BTreeMap<String, ProviderAgreement>,
+}
+
+/// One machine provider's agreement with the human consensus and its run-to-run stability.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ProviderAgreement {
+    /// Against the human consensus (when there are annotators).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub versus_consensus: Option<VersusReference>,
+    /// Repeated runs (when there are several).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stability: Option<Stability>,
 }
 
 /// Pairs of cells (annotator a, annotator b) and runs per provider, for one scene.
@@ -315,13 +330,30 @@ fn summarise(scene: Option<String>, data: &[SceneData]) -> Agreement {
         cells: a.len(),
         exact_agreement: (!a.is_empty()).then(|| exact_agreement(&a, &b)),
         weighted_kappa: (!a.is_empty()).then(|| weighted_kappa(&a, &b)),
-        versus_consensus: versus_all
-            .into_iter()
-            .map(|(k, (p, r))| (k, versus(&p, &r)))
-            .collect(),
-        stability: runs_all
-            .into_iter()
-            .filter_map(|(k, g)| stability(&g).map(|s| (k, s)))
+        provider_vs_consensus: {
+            let (p, r): (Vec<usize>, Vec<usize>) =
+                versus_all
+                    .values()
+                    .fold((Vec::new(), Vec::new()), |(mut p, mut r), (a, b)| {
+                        p.extend_from_slice(a);
+                        r.extend_from_slice(b);
+                        (p, r)
+                    });
+            (!p.is_empty()).then(|| versus(&p, &r))
+        },
+        stability: stability(&runs_all.values().flatten().cloned().collect::<Vec<_>>()),
+        by_provider: runs_all
+            .keys()
+            .map(|k| {
+                let v = versus_all.get(k).filter(|(p, _)| !p.is_empty());
+                (
+                    k.clone(),
+                    ProviderAgreement {
+                        versus_consensus: v.map(|(p, r)| versus(p, r)),
+                        stability: stability(&runs_all[k]),
+                    },
+                )
+            })
             .collect(),
     }
 }

@@ -245,10 +245,15 @@ fn agree_groups_by_scene_and_source_and_reports_what_applies() {
     let g1 = &r.groups[0];
     assert_eq!(g1.cells, 18);
     assert!((g1.exact_agreement.unwrap() - 17.0 / 18.0).abs() < 1e-12);
-    let st = &g1.stability["heuristic"];
+    let st = g1.by_provider["heuristic"].stability.as_ref().unwrap();
+    assert_eq!(g1.stability.as_ref(), Some(st));
     assert!((st.pairwise_agreement.mean - 17.0 / 18.0).abs() < 1e-12);
     // Human consensus of s1: the tie at transport.Tx (0.3 vs 0.5) goes to 0.5.
-    let v = &g1.versus_consensus["heuristic"];
+    let v = g1.by_provider["heuristic"]
+        .versus_consensus
+        .as_ref()
+        .unwrap();
+    assert_eq!(g1.provider_vs_consensus.as_ref(), Some(v));
     assert_eq!(v.cells, 36);
     assert!((v.cell_accuracy - 35.0 / 36.0).abs() < 1e-12);
     // Pooled: 36 human cells, 35 equal.
@@ -339,7 +344,9 @@ fn smask_cli_suggest_validate_agree() {
     assert_eq!(code, 0, "{err}");
     let j: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     assert!(
-        j["groups"].is_array() && j["versus_consensus"]["heuristic"]["cell_accuracy"].is_number(),
+        j["groups"].is_array()
+            && j["cell_accuracy"].is_number()
+            && j["by_provider"]["heuristic"]["cell_accuracy"].is_number(),
         "{j}"
     );
 }
@@ -398,4 +405,52 @@ fn run_puts_the_mask_into_the_trace_and_sessions_replay_it_without_a_provider() 
     let t: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&tr).unwrap()).unwrap();
     assert_eq!(t["smask"]["mask"], serde_json::to_value(&stored).unwrap());
+}
+
+#[test]
+fn the_other_metrics_equal_a_direct_implementation_on_random_label_sets() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    for _ in 0..300 {
+        let n = rng.random_range(1..80);
+        let p: Vec<usize> = (0..n).map(|_| rng.random_range(0..5)).collect();
+        let r: Vec<usize> = (0..n).map(|_| rng.random_range(0..5)).collect();
+        let v = agree::versus(&p, &r);
+        let lv = smask::LEVELS;
+        let acc = p.iter().zip(&r).filter(|(a, b)| a == b).count() as f64 / n as f64;
+        let one = p
+            .iter()
+            .zip(&r)
+            .filter(|(a, b)| (**a as i64 - **b as i64).abs() <= 1)
+            .count() as f64
+            / n as f64;
+        let mae = p
+            .iter()
+            .zip(&r)
+            .map(|(a, b)| (lv[*a] - lv[*b]).abs())
+            .sum::<f64>()
+            / n as f64;
+        let crit = |i: usize| lv[i] >= 0.8;
+        let tp = p
+            .iter()
+            .zip(&r)
+            .filter(|(a, b)| crit(**a) && crit(**b))
+            .count() as f64;
+        let pp = p.iter().filter(|a| crit(**a)).count() as f64;
+        let rp = r.iter().filter(|a| crit(**a)).count() as f64;
+        assert!((v.cell_accuracy - acc).abs() < 1e-12);
+        assert!((v.one_step_accuracy - one).abs() < 1e-12);
+        assert!((v.mae - mae).abs() < 1e-12);
+        match v.critical_f1 {
+            agree::Metric::Value(f) => {
+                let (prec, rec) = (tp / pp, tp / rp);
+                let want = if tp == 0.0 {
+                    0.0
+                } else {
+                    2.0 * prec * rec / (prec + rec)
+                };
+                assert!((f - want).abs() < 1e-12, "{f} vs {want}");
+            }
+            agree::Metric::Undefined { .. } => assert!(pp == 0.0 && rp == 0.0),
+        }
+    }
 }
