@@ -1,5 +1,5 @@
 //! A seeded, time-bounded mutation test over the parsers (issue 9): scenes, settings, URDFs,
-//! sessions and QGMM model files, mutated thousands of times, must parse or return an error —
+//! sessions, S-Mask files and QGMM model files, mutated thousands of times, must parse or return an error —
 //! never panic.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -136,6 +136,21 @@ fn mutated_inputs_never_panic() {
     let session_text = serde_json::to_string_pretty(&session).unwrap();
     total += fuzz("session", 4, budget, &session_text, |t| {
         let _ = physv2a::session::Session::parse(t, "x.session.json");
+    });
+    let mask = physv2a::smask::suggest_heuristic(&s).unwrap();
+    let mask_text = serde_json::to_string_pretty(&mask).unwrap();
+    total += fuzz("mask", 6, budget, &mask_text, |t| {
+        if let Ok(m) = physv2a::smask::MaskFile::parse(t, "m.json") {
+            let _ = physv2a::smask::from_labels(&s, &m, "m.json");
+            let _ = physv2a::smask::agree::agree(&[m]);
+        }
+    });
+    let reply = format!(
+        "```json\n{}\n```",
+        serde_json::json!({"phases": mask.phases, "reasons": {}, "relaxation_budget": "x"})
+    );
+    total += fuzz("vlm reply", 7, budget, &reply, |t| {
+        let _ = physv2a::smask::vlm::parse_reply(t, "http://127.0.0.1/v1/chat/completions");
     });
     let q = asset("qgmm/panda.json");
     // The model file is large: mutate its head (keys, meta, first parameters).
