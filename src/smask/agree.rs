@@ -354,6 +354,7 @@ fn summarise(scene: Option<String>, data: &[SceneData]) -> Agreement {
                     },
                 )
             })
+            .filter(|(_, a)| a.versus_consensus.is_some() || a.stability.is_some())
             .collect(),
     }
 }
