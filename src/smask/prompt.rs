@@ -210,10 +210,17 @@ pub fn request_body(
     seed: Option<u64>,
     format: OutputFormat,
 ) -> Value {
-    let mut content = vec![json!({"type": "text", "text": p.text})];
-    for (_, url) in &p.images {
-        content.push(json!({"type": "image_url", "image_url": {"url": url}}));
-    }
+    // Without key frames the user message is a plain string, which text-only servers accept too;
+    // with them, the OpenAI content-part array (text, then one image_url part per frame).
+    let content = if p.images.is_empty() {
+        json!(p.text)
+    } else {
+        let mut parts = vec![json!({"type": "text", "text": p.text})];
+        for (_, url) in &p.images {
+            parts.push(json!({"type": "image_url", "image_url": {"url": url}}));
+        }
+        Value::Array(parts)
+    };
     let mut body = json!({
         "model": model,
         "messages": [

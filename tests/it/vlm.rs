@@ -158,7 +158,7 @@ fn a_good_reply_becomes_a_validated_mask_with_provenance() {
     assert_eq!(body["temperature"], 0.2);
     assert_eq!(body["response_format"]["type"], "json_schema");
     assert!(
-        body["messages"][1]["content"][0]["text"]
+        body["messages"][1]["content"]
             .as_str()
             .unwrap()
             .contains("already grasped")
@@ -261,7 +261,7 @@ fn prompt_json_is_the_exact_request_body() {
         .unwrap();
     assert!(o.status.success());
     let body: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let text = body["messages"][1]["content"][0]["text"].as_str().unwrap();
+    let text = body["messages"][1]["content"].as_str().unwrap();
     for part in [
         "Instruction",
         "already grasped",
