@@ -22,6 +22,10 @@ pub struct Data {
     pub(crate) q_trial: Vec<f64>,
     pub(crate) z: Vec<f64>,
     pub(crate) locked: Vec<bool>,
+    /// IK scratch: the joint frames and TCP of the kept iterate while a trial step is
+    /// evaluated, so a rejected step is undone by a swap instead of another FK.
+    pub(crate) frames_kept: Vec<Pose>,
+    pub(crate) tcp_kept: Pose,
 }
 
 impl Data {
@@ -38,6 +42,8 @@ impl Data {
             q_trial: vec![0.0; n],
             z: vec![0.0; n],
             locked: vec![false; n],
+            frames_kept: vec![Pose::IDENTITY; n],
+            tcp_kept: Pose::IDENTITY,
         }
     }
 

@@ -442,6 +442,9 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
         }
         let mut qt = std::mem::take(&mut data.q_trial);
         model.project_to_limits(&mut qt);
+        // Keep the current frames (for the next Jacobian if the trial is rejected).
+        std::mem::swap(&mut data.frames, &mut data.frames_kept);
+        data.tcp_kept = data.tcp;
         fk(model, data, &qt);
         data.q_trial = qt;
         iters += 1;
@@ -498,9 +501,8 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
                 null_ok = false;
             }
             // Restore the frames of the kept configuration for the next Jacobian.
-            let q = std::mem::take(&mut data.q);
-            fk(model, data, &q);
-            data.q = q;
+            std::mem::swap(&mut data.frames, &mut data.frames_kept);
+            data.tcp = data.tcp_kept;
         }
     }
     Attempt {
