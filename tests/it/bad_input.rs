@@ -1,16 +1,13 @@
 //! Bad input (issue 9): every class is refused with exit code 2, quickly, naming the file and
 //! field, and nothing is half-written.
 
+use crate::common::asset;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_physv2a")
-}
-
-fn asset(p: &str) -> String {
-    format!("{}/assets/{p}", env!("CARGO_MANIFEST_DIR"))
 }
 
 /// Runs the CLI in `dir`, killing it after 30 s (a hang fails the test instead of stalling it).

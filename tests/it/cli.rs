@@ -1,18 +1,9 @@
 //! The command-line contract: JSON keys, exit codes, error messages.
 
+#[cfg(feature = "rerun")]
 use std::process::Command;
 
-fn run(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_physv2a"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use crate::common::{asset, run};
 
 fn json(args: &[&str]) -> serde_json::Value {
     let (code, out, err) = run(args);
@@ -287,10 +278,6 @@ fn qgmm_train_and_score_contract() {
             "{text}: {err}"
         );
     }
-}
-
-fn asset(p: &str) -> String {
-    format!("{}/assets/{p}", env!("CARGO_MANIFEST_DIR"))
 }
 
 #[test]

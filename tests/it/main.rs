@@ -13,6 +13,7 @@
 
 mod bad_input;
 mod cli;
+mod common;
 mod export;
 mod gate_ik;
 mod import;

@@ -1,26 +1,11 @@
 //! S-Mask (issue 11): phase split, heuristic, projection and rules, agreement metrics, CLI.
 
+use crate::common::{asset, run};
 use std::process::Command;
 
 use physv2a::scene::{Scene, synth};
 use physv2a::smask::{self, MaskFile, Phase, PhaseMask, agree};
 use rand::{RngExt as _, SeedableRng as _};
-
-fn asset(p: &str) -> String {
-    format!("{}/assets/{p}", env!("CARGO_MANIFEST_DIR"))
-}
-
-fn run(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_physv2a"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 /// Frames within which the computed split must match the generator's phase boundaries.
 const SPLIT_TOLERANCE: i64 = 3;

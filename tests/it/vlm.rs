@@ -2,13 +2,10 @@
 //! fenced, malformed, slow, 401, 429-then-good, `response_format`-refusing and refused-
 //! connection replies.
 
+use crate::common::asset;
 use std::process::Command;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-
-fn asset(p: &str) -> String {
-    format!("{}/assets/{p}", env!("CARGO_MANIFEST_DIR"))
-}
 
 const GOOD: &str = r#"{"phases": {"departure": {"Tx": 0.8, "Ty": 0.8, "Tz": 1.0, "Rx": 0.5, "Ry": 0.5, "Rz": 0.3}, "transport": {"Tx": 0.3, "Ty": 0.3, "Tz": 0.5, "Rx": 0.3, "Ry": 0.3, "Rz": 0.1}, "target_arrival": {"Tx": 1.0, "Ty": 1.0, "Tz": 1.0, "Rx": 1.0, "Ry": 1.0, "Rz": 0.45}}, "reasons": {"transport": {"Tx": "free"}}, "relaxation_budget": "transport may move"}"#;
 
