@@ -14,6 +14,7 @@
 //! Nothing in this crate below the presentation layers names a Rerun or egui type.
 
 pub mod error;
+pub mod eval;
 pub mod export;
 pub mod io;
 pub mod limits;

@@ -6,6 +6,7 @@
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
 mod args;
+mod eval_cmd;
 mod qgmm_cmd;
 mod record_cmd;
 mod robot_cmd;
@@ -51,6 +52,9 @@ enum Command {
     Qgmm(qgmm_cmd::QgmmCmd),
     /// Plan a scene: fusion, reachability gate, score, selection.
     Run(run_cmd::RunArgs),
+    /// Evaluate every method on seeded trials of the four synthetic tasks (or given scenes);
+    /// writes report.md, report.json and SVG figures.
+    Eval(eval_cmd::EvalArgs),
     /// Run the full pipeline on the shipped demo scene; writes sessions/demo.rrd and
     /// sessions/demo.session.json.
     Demo {
@@ -161,6 +165,7 @@ pub(crate) fn main() -> ExitCode {
         Command::Robot(cmd) => robot_cmd::run(cmd),
         Command::Qgmm(cmd) => qgmm_cmd::run(cmd),
         Command::Run(a) => run_cmd::run(&a),
+        Command::Eval(a) => eval_cmd::run(&a),
         Command::Demo { viewer } => session_cmd::demo(&viewer),
         Command::Replay {
             session,

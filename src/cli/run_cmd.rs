@@ -15,6 +15,9 @@ pub(crate) enum MethodArg {
     M0,
     M1,
     M2,
+    M3,
+    #[value(name = "no-smask")]
+    NoSmask,
 }
 
 impl From<MethodArg> for Method {
@@ -23,6 +26,8 @@ impl From<MethodArg> for Method {
             MethodArg::M0 => Self::M0,
             MethodArg::M1 => Self::M1,
             MethodArg::M2 => Self::M2,
+            MethodArg::M3 => Self::M3,
+            MethodArg::NoSmask => Self::NoSmask,
         }
     }
 }
@@ -90,7 +95,8 @@ fn export(
             trace.selection_rule
         );
     };
-    let Some(joints) = &c.joints else {
+    // The executed trajectory: the refined one when the method refines.
+    let Some(joints) = trace.executed_joints().or(c.joints.as_deref()) else {
         anyhow::bail!(
             "--export: the selected candidate #{} has no joint trajectory",
             c.id
@@ -157,7 +163,8 @@ pub(crate) fn load_settings(path: Option<&Path>) -> Result<Settings> {
     }
 }
 
-/// Loads a scene and plans it.
+/// Plans a loaded scene with `method` and the S-Mask `mask` (m3 without one uses the offline
+/// heuristic provider).
 pub(crate) fn plan_scene(
     scene: &Scene,
     scene_src: &str,
@@ -165,6 +172,7 @@ pub(crate) fn plan_scene(
     settings: &Settings,
     settings_src: &str,
     method: Method,
+    mask: Option<physv2a::smask::MaskFile>,
 ) -> Result<Trace> {
     let model = scene.robot_model(base_dir, scene_src)?;
     // Checks an explicit home against the robot, and computes (once per model) the automatic
@@ -179,7 +187,7 @@ pub(crate) fn plan_scene(
         settings,
         shell,
     };
-    Ok(planner.run(scene, method)?)
+    Ok(planner.run_with_mask(scene, method, mask)?)
 }
 
 fn fmt_num(v: f64) -> String {
@@ -230,6 +238,39 @@ pub(crate) fn summary_json(t: &Trace) -> serde_json::Value {
         "warnings": t.warnings,
         "timings_ms": t.timings_ms,
         "smask": t.smask.as_ref().map(|s| &s.mask),
+        "metrics": t.metrics,
+        "refinement": t.refinement.as_ref().map(refinement_json),
+    })
+}
+
+/// `refinement` in `run --json` (ARCHITECTURE.md): levels used, per-frame corrections and
+/// bounds, the metrics before and after, and the objective.
+pub(crate) fn refinement_json(r: &physv2a::plan::refine::Refinement) -> serde_json::Value {
+    json!({
+        "candidate": r.candidate,
+        "bounds_from": r.bounds_from,
+        "levels_used": r.levels_used,
+        "level2_reason": r.level2_reason,
+        "frames": r.frames.iter().map(|f| json!({
+            "frame": f.frame,
+            "level": f.level,
+            "delta_xi": f.delta_xi,
+            "bound": f.bound,
+            "airm_before": f.airm_before,
+            "airm_after": f.airm_after,
+            "sigma_before": f.sigma_before,
+            "sigma_after": f.sigma_after,
+            "kappa_before": f.kappa_before,
+            "kappa_after": f.kappa_after,
+        })).collect::<Vec<_>>(),
+        "before": r.before,
+        "after": r.after,
+        "objective_before": r.objective_before.total,
+        "objective_level1": r.objective_level1.total,
+        "objective_after": r.objective_after.total,
+        "effort": r.effort,
+        "feasible": r.feasible,
+        "fallback": r.fallback,
     })
 }
 
@@ -308,6 +349,36 @@ pub(crate) fn print_human(t: &Trace) {
         ),
         None => println!("selected: none — {}", t.selection_rule),
     }
+    if let Some(r) = &t.refinement {
+        let (b, a) = (&r.before, &r.after);
+        println!(
+            "refinement: levels {:?} ({}) · bounds from {} · objective {:.4} → {:.4} (level 1 {:.4})",
+            r.levels_used,
+            r.level2_reason,
+            r.bounds_from,
+            r.objective_before.total,
+            r.objective_after.total,
+            r.objective_level1.total
+        );
+        println!(
+            "  mean AIRM {:.3} → {:.3} · min sigma_min {:.4} → {:.4} · max kappa {:.2} → {:.2} · max joint jump {:.3} → {:.3} rad · adjustment {:.2} mm / {:.2} deg",
+            b.mean_airm,
+            a.mean_airm,
+            b.min_sigma_min,
+            a.min_sigma_min,
+            b.max_kappa,
+            a.max_kappa,
+            b.max_joint_jump,
+            a.max_joint_jump,
+            a.pos_adj_mm,
+            a.rot_adj_deg
+        );
+    } else if let Some(m) = &t.metrics {
+        println!(
+            "trajectory: mean AIRM {:.3} · min sigma_min {:.4} · max kappa {:.2} · max joint jump {:.3} rad",
+            m.mean_airm, m.min_sigma_min, m.max_kappa, m.max_joint_jump
+        );
+    }
     if let Some(d) = &t.diagnosis {
         println!("diagnosis: {}", d.summary);
         for f in &d.findings {
@@ -345,26 +416,20 @@ pub(crate) fn run(a: &RunArgs) -> Result<()> {
         .settings
         .as_ref()
         .map_or("default settings".to_owned(), |p| p.display().to_string());
-    let mut trace = plan_scene(
+    let mask = a
+        .smask
+        .as_deref()
+        .map(|spec| super::smask_cmd::resolve_mask(spec, &scene, &a.scene, &settings))
+        .transpose()?;
+    let trace = plan_scene(
         &scene,
         &src,
         &base,
         &settings,
         &settings_src,
         a.method.into(),
+        mask.clone(),
     )?;
-    let mask = a
-        .smask
-        .as_deref()
-        .map(|spec| super::smask_cmd::resolve_mask(spec, &scene, &a.scene, &settings))
-        .transpose()?;
-    if let Some(m) = &mask {
-        trace.smask = Some(physv2a::smask::SmaskTrace::new(
-            &scene,
-            m.clone(),
-            settings.refinement.b_max,
-        ));
-    }
     if let Some(p) = &a.trace {
         physv2a::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
     }
@@ -380,7 +445,8 @@ pub(crate) fn run(a: &RunArgs) -> Result<()> {
             a.method.into(),
             trace.timings_ms.clone(),
         );
-        session.mask = mask.clone();
+        // The mask a session must store to replay this run (m3's heuristic one included).
+        session.mask = trace.smask.as_ref().map(|m| m.mask.clone());
         super::record_cmd::emit(
             &trace,
             a.record.as_deref(),

@@ -155,6 +155,7 @@ fn import(a: &ImportArgs) -> Result<()> {
         id: a.out.file_stem().map(|s| s.to_string_lossy().into_owned()),
         robot: robot_file,
         table_z: 0.0,
+        object: None,
         trajectory: object
             .iter()
             .enumerate()

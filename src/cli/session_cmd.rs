@@ -17,24 +17,20 @@ pub(crate) fn demo(viewer: &super::record_cmd::ViewerArgs) -> Result<()> {
     let scene =
         Scene::parse(DEMO_SCENE, "assets/scenes/demo.json").context("the shipped demo scene")?;
     let settings = Settings::default();
-    let mut trace = plan_scene(
+    // The full pipeline (M3) with the heuristic S-Mask (offline, deterministic).
+    let mask = physv2a::smask::suggest_heuristic(&scene)?;
+    let trace = plan_scene(
         &scene,
         "assets/scenes/demo.json",
         Path::new("."),
         &settings,
         "default settings",
-        Method::M2,
+        Method::M3,
+        Some(mask.clone()),
     )?;
-    // The demo shows the heuristic S-Mask (offline, deterministic) and its bounds.
-    let mask = physv2a::smask::suggest_heuristic(&scene)?;
-    trace.smask = Some(physv2a::smask::SmaskTrace::new(
-        &scene,
-        mask.clone(),
-        settings.refinement.b_max,
-    ));
     print_human(&trace);
     let mut session =
-        physv2a::session::Session::new(&scene, &settings, Method::M2, trace.timings_ms.clone());
+        physv2a::session::Session::new(&scene, &settings, Method::M3, trace.timings_ms.clone());
     session.mask = Some(mask);
     let dir = Path::new("sessions");
     super::record_cmd::save_session_pair(
@@ -62,15 +58,16 @@ pub(crate) fn replay(
     let src = path.display().to_string();
     let scene = Scene::from_file(session.scene.clone(), &src, &session.scene_id)?;
     let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let mut trace = plan_scene(&scene, &src, &base, &session.settings, &src, session.method)?;
     // The stored mask, as it was: no provider is called.
-    if let Some(m) = &session.mask {
-        trace.smask = Some(physv2a::smask::SmaskTrace::new(
-            &scene,
-            m.clone(),
-            session.settings.refinement.b_max,
-        ));
-    }
+    let trace = plan_scene(
+        &scene,
+        &src,
+        &base,
+        &session.settings,
+        &src,
+        session.method,
+        session.mask.clone(),
+    )?;
     if let Some(p) = trace_out {
         physv2a::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
     }

@@ -46,6 +46,21 @@ pub fn airm(a: &Mat6, b: &Mat6) -> f64 {
         .sqrt()
 }
 
+/// AIRM distance `‖log(A^{-1/2} B A^{-1/2})‖_F` (Eq. 17) with `A^{-1/2}` precomputed (a fixed
+/// target compared with many matrices): one symmetric eigenvalue computation per call.
+pub fn airm_with_inv_sqrt(a_inv_sqrt: &Mat6, b: &Mat6) -> f64 {
+    let c = a_inv_sqrt * b * a_inv_sqrt;
+    let c = (c + c.transpose()) * 0.5;
+    c.symmetric_eigenvalues()
+        .iter()
+        .map(|&l| {
+            let ll = l.max(f64::MIN_POSITIVE).ln();
+            ll * ll
+        })
+        .sum::<f64>()
+        .sqrt()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -98,5 +113,7 @@ mod tests {
         // Scalar case: distance between I and e^k I is √6 |k|.
         let e = Mat6::identity() * 2.0_f64.exp();
         assert!((airm(&Mat6::identity(), &e) - 2.0 * 6.0_f64.sqrt()).abs() < 1e-12);
+        // The precomputed form agrees.
+        assert!((airm_with_inv_sqrt(&inv_sqrt(&a), &b) - dab).abs() < 1e-9);
     }
 }

@@ -687,3 +687,89 @@ pub fn evaluate(
     clock.time("singularity", || st.ensure_conditioning(data));
     st.trace
 }
+
+/// Revalidates a joint trajectory `joints` commanded along `tcp` (a refined trajectory) through
+/// every stage of [`stage_order`]: the TCP-only and joint-space stages run as in the gate; the
+/// IK stages, which would solve IK again, compare the given FK residuals `pos_err`/`rot_err`
+/// with their acceptance tolerances instead. Every stage is evaluated (as `--all-stages`).
+pub fn revalidate(
+    ctx: &GateContext<'_>,
+    data: &mut Data,
+    id: usize,
+    tcp: &[Pose],
+    joints: &[Vec<f64>],
+    pos_err: &[f64],
+    rot_err: &[f64],
+) -> Vec<StageResult> {
+    let n = tcp.len();
+    let mut st = CandidateState {
+        ctx,
+        id,
+        tcp: tcp.to_vec(),
+        all_stages: true,
+        q0: joints.first().cloned(),
+        steps: None,
+        trace: CandidateTrace {
+            id,
+            confidence: 0.0,
+            source_id: None,
+            tcp: Vec::new(),
+            verdict: Verdict::Passed,
+            stages: Vec::new(),
+            failures: Vec::new(),
+            log_likelihood: Vec::new(),
+            joints: Some(joints.to_vec()),
+            ik_pos_err: pos_err.to_vec(),
+            ik_rot_err: rot_err.to_vec(),
+            sigma_min: Vec::new(),
+            kappa: Vec::new(),
+            limit_margin: Vec::new(),
+            features: Features::default(),
+            score: None,
+            score_terms: None,
+        },
+    };
+    let ik = &ctx.settings.ik;
+    let seq = SeqOptions {
+        ik: IkOptions::default(),
+        endpoint_pos_m: ik.endpoint_pos_m,
+        endpoint_rot_rad: ik.endpoint_rot_rad,
+        intermediate_pos_m: ik.intermediate_pos_m,
+        intermediate_rot_rad: ik.intermediate_rot_rad,
+    };
+    let mut out = Vec::new();
+    for (stage, f) in stage_order(ctx.settings) {
+        let r = match stage {
+            StageId::StartIk | StageId::EndIk | StageId::FullIk => {
+                let frames: Vec<usize> = match stage {
+                    StageId::StartIk => vec![0],
+                    StageId::EndIk => vec![n.saturating_sub(1)],
+                    _ => (0..n).collect(),
+                };
+                let mut worst: Option<StageResult> = None;
+                for t in frames {
+                    let (tp, tr) = robot::sequential::acceptance(&seq, t, n);
+                    let r = ik_stage(stage, pos_err[t], rot_err[t], tp, tr, t);
+                    let replace = match &worst {
+                        None => true,
+                        Some(w) => {
+                            (w.passed && !r.passed)
+                                || (w.passed == r.passed && r.passed && r.value > w.value)
+                        }
+                    };
+                    if replace {
+                        worst = Some(r.clone());
+                    }
+                    if !r.passed {
+                        break;
+                    }
+                }
+                worst
+            }
+            _ => f(&mut st, data),
+        };
+        let Some(r) = r else { break };
+        out.push(r);
+    }
+    out
+}

@@ -5,6 +5,8 @@
 mod diagnosis;
 pub mod fuse;
 pub mod gate;
+pub mod metrics;
+pub mod refine;
 pub mod score;
 pub mod settings;
 pub mod trace;
@@ -221,7 +223,28 @@ impl Planner<'_> {
                 best_scored,
                 "M2: reachability gate, then the maximum execution-suitability score (Eq. 20-21)".to_owned(),
             ),
+            Method::M3 => (
+                best_scored,
+                "M3: reachability gate and score (as M2), then S-Mask-constrained manipulability refinement".to_owned(),
+            ),
+            Method::NoSmask => (
+                best_scored,
+                "no-smask: reachability gate and score (as M2), then refinement with every mask cell 0".to_owned(),
+            ),
         };
+        // M0 executes its grasp whatever the gate says: give it a best-effort joint trajectory
+        // (every stage evaluated) when the gate stopped before full IK.
+        if method == Method::M0
+            && let Some(i) = selected
+            && cands[i]
+                .joints
+                .as_ref()
+                .is_none_or(|j| j.len() != cands[i].tcp.len())
+        {
+            let mut data = Data::new(model);
+            let mut clock = StageClock::default();
+            cands[i] = gate::evaluate(&ctx, &mut data, i, &scene.grasps[i], true, &mut clock);
+        }
         let funnel = funnel(&cands, &stages);
         let at = |st: StageId| {
             funnel
@@ -283,6 +306,153 @@ impl Planner<'_> {
             warnings,
             timings_ms: timings,
             smask: None,
+            refinement: None,
+            metrics: None,
         })
     }
+
+    /// Runs `method` on `scene` with the S-Mask `mask` (validated for the scene), refining the
+    /// selected trajectory when the method refines, and fills in the trajectory metrics.
+    /// Without a mask, `m3` uses the offline heuristic provider; `no-smask` ignores the mask's
+    /// values for its bounds (every s = 0) but keeps it in the trace.
+    pub fn run_with_mask(
+        &self,
+        scene: &Scene,
+        method: Method,
+        mask: Option<crate::smask::MaskFile>,
+    ) -> Result<Trace> {
+        let mut trace = self.run(scene, method)?;
+        let start = Instant::now();
+        let s = self.settings;
+        let mask = match (mask, method) {
+            (Some(m), _) => Some(m),
+            (None, Method::M3) => Some(crate::smask::suggest_heuristic(scene)?),
+            (None, _) => None,
+        };
+        if let Some(m) = mask {
+            trace.smask = Some(crate::smask::SmaskTrace::new(scene, m, s.refinement.b_max));
+        }
+        if method.refines() {
+            if let Some(r) = self.refine_selected(scene, &trace, method)? {
+                trace.metrics = Some(r.after);
+                if let Some(why) = &r.fallback {
+                    trace.warnings.push(format!("refinement: {why}"));
+                }
+                trace.refinement = Some(r);
+            }
+            trace
+                .timings_ms
+                .insert("refinement".into(), start.elapsed().as_secs_f64() * 1e3);
+        } else {
+            trace.metrics = self.assess_selected(scene, &trace)?;
+            trace
+                .timings_ms
+                .insert("metrics".into(), start.elapsed().as_secs_f64() * 1e3);
+        }
+        Ok(trace)
+    }
+
+    fn context<'s>(&'s self, scene: &'s Scene, trace: &Trace) -> Result<GateContext<'s>> {
+        let s = self.settings;
+        Ok(GateContext {
+            model: self.model,
+            gmm: self.gmm,
+            tau: trace.qgmm_threshold,
+            settings: s,
+            shell: self.shell,
+            table_z: trace.table_z,
+            times: &scene.times,
+            object: &scene.object,
+            home: s.ik.home.resolve(self.model, "settings")?,
+        })
+    }
+
+    /// The selected candidate's id, TCP poses and complete joint trajectory, if it has one.
+    fn selected_trajectory(trace: &Trace) -> Option<SelectedTrajectory<'_>> {
+        let c = trace.selected_candidate()?;
+        let joints = c.joints.as_deref().filter(|j| j.len() == c.tcp.len())?;
+        let tcp = c
+            .tcp
+            .iter()
+            .map(|r| crate::math::Pose::from_pos_quat([r[0], r[1], r[2]], [r[3], r[4], r[5], r[6]]))
+            .collect();
+        Some((c.id, tcp, joints))
+    }
+
+    /// Refines `trace`'s selected trajectory with `method`'s bounds: the trace's S-Mask for
+    /// `m3`, every s = 0 (the full `b^max`) for `no-smask`. `None` without a complete selected
+    /// trajectory.
+    pub fn refine_selected(
+        &self,
+        scene: &Scene,
+        trace: &Trace,
+        method: Method,
+    ) -> Result<Option<refine::Refinement>> {
+        let s = self.settings;
+        let ctx = self.context(scene, trace)?;
+        let Some((id, tcp, joints)) = Self::selected_trajectory(trace) else {
+            return Ok(None);
+        };
+        let mut data = Data::new(self.model);
+        let (pos_err, rot_err) = residuals(self.model, &mut data, &tcp, joints);
+        let n = tcp.len();
+        let (bounds, from) = match (method, &trace.smask) {
+            (Method::M3, Some(m)) => (m.bounds.clone(), format!("smask ({})", m.mask.source())),
+            _ => (
+                vec![s.refinement.b_max; n],
+                "none: every s = 0 (full b_max on every axis)".to_owned(),
+            ),
+        };
+        let rows = &trace.candidates[id].tcp;
+        let input = refine::RefineInput {
+            candidate: id,
+            tcp: &tcp,
+            tcp_rows: rows,
+            joints,
+            pos_err: &pos_err,
+            rot_err: &rot_err,
+            bounds: &bounds,
+            bounds_from: &from,
+        };
+        Ok(Some(refine::refine(&ctx, &mut data, &input)))
+    }
+
+    /// The trajectory statistics of `trace`'s selected (unrefined) trajectory.
+    pub fn assess_selected(
+        &self,
+        scene: &Scene,
+        trace: &Trace,
+    ) -> Result<Option<metrics::TrajectoryMetrics>> {
+        let ctx = self.context(scene, trace)?;
+        let Some((id, tcp, joints)) = Self::selected_trajectory(trace) else {
+            return Ok(None);
+        };
+        let mut data = Data::new(self.model);
+        let (pos_err, rot_err) = residuals(self.model, &mut data, &tcp, joints);
+        Ok(Some(refine::assess(
+            &ctx, &mut data, id, &tcp, joints, &pos_err, &rot_err,
+        )))
+    }
+}
+
+/// A candidate's id, TCP poses and joint trajectory.
+type SelectedTrajectory<'t> = (usize, Vec<crate::math::Pose>, &'t [Vec<f64>]);
+
+/// FK residuals (m, rad) of `joints` to the waypoints `tcp`.
+pub fn residuals(
+    model: &Model,
+    data: &mut Data,
+    tcp: &[crate::math::Pose],
+    joints: &[Vec<f64>],
+) -> (Vec<f64>, Vec<f64>) {
+    tcp.iter()
+        .zip(joints)
+        .map(|(p, q)| {
+            let f = crate::robot::fk(model, data, q);
+            (
+                (f.pos - p.pos).norm(),
+                crate::math::so3::rotation_error(&f.rot, &p.rot),
+            )
+        })
+        .unzip()
 }

@@ -222,19 +222,53 @@ impl Default for ScoreWeights {
     }
 }
 
-/// Refinement settings (the S-Mask's bounds now; the refinement itself arrives with its issue).
+/// Refinement settings (Section IV.F): the S-Mask bounds, the objective's weights (Eq. 18),
+/// the level-1 FK tolerance, the targets that decide whether level 2 runs, and the search
+/// sizes. README "Refinement" explains each default.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RefinementSettings {
     /// `b^max`: the largest correction per base-frame axis, `[Tx, Ty, Tz]` in m then
     /// `[Rx, Ry, Rz]` in rad (Eq. 13; paper: 10 mm and π/36).
     pub b_max: [f64; 6],
+    /// λ weights of Eq. 18.
+    pub weights: super::refine::ObjectiveWeights,
+    /// Level 1 keeps the TCP within this of its fixed waypoint (m; paper: 0.006); level 2's
+    /// reconnected joints reach the perturbed waypoint within it.
+    pub fk_tol_pos_m: f64,
+    /// The same for rotation (rad; paper: 0.08).
+    pub fk_tol_rot_rad: f64,
+    /// Level 2 runs when some frame has σ_min(J_s) below this after level 1 (stricter than
+    /// the gate's σ_safe = 0.03; the paper's refined trajectories reach ≈ 0.12).
+    pub sigma_target: f64,
+    /// ... or κ(J_s) above this (stricter than κ_safe = 200; the paper's ≈ 15).
+    pub kappa_target: f64,
+    /// Level 1: joint-space step along the self-motion (rad).
+    pub null_step_rad: f64,
+    /// Level 1: steps per direction of the self-motion walk at each frame.
+    pub null_steps: usize,
+    /// Level 2: frames between the control points of the perturbation profile.
+    pub control_spacing: usize,
+    /// Level 2: passes over the control points.
+    pub level2_passes: usize,
+    /// Level 2: step sizes tried per control point (halving from the full bound).
+    pub line_search: usize,
 }
 
 impl Default for RefinementSettings {
     fn default() -> Self {
         Self {
             b_max: crate::smask::B_MAX_DEFAULT,
+            weights: super::refine::ObjectiveWeights::default(),
+            fk_tol_pos_m: 0.006,
+            fk_tol_rot_rad: 0.08,
+            sigma_target: 0.12,
+            kappa_target: 15.0,
+            null_step_rad: 0.08,
+            null_steps: 3,
+            control_spacing: 10,
+            level2_passes: 2,
+            line_search: 3,
         }
     }
 }
@@ -501,10 +535,35 @@ impl Settings {
         for (n, v) in ws_all {
             nonneg(n, v)?;
         }
-        for (k, v) in self.refinement.b_max.iter().enumerate() {
+        let rf = &self.refinement;
+        for (k, v) in rf.b_max.iter().enumerate() {
             let max = if k < 3 { 0.5 } else { std::f64::consts::PI };
             within(&format!("refinement.b_max[{k}]"), *v, 0.0, max)?;
         }
+        let rw = &rf.weights;
+        for (n, v) in [
+            ("refinement.weights.spd", rw.spd),
+            ("refinement.weights.sigma", rw.sigma),
+            ("refinement.weights.kappa", rw.kappa),
+            ("refinement.weights.limit", rw.limit),
+            ("refinement.weights.smooth", rw.smooth),
+        ] {
+            within(n, v, 0.0, 1e6)?;
+        }
+        within("refinement.fk_tol_pos_m", rf.fk_tol_pos_m, 1e-6, 0.1)?;
+        within("refinement.fk_tol_rot_rad", rf.fk_tol_rot_rad, 1e-5, 1.0)?;
+        within("refinement.sigma_target", rf.sigma_target, 0.0, 100.0)?;
+        if !(rf.kappa_target.is_finite() && rf.kappa_target >= 1.0) {
+            return bad(
+                "refinement.kappa_target",
+                format!("{} must be a finite number >= 1", rf.kappa_target),
+            );
+        }
+        within("refinement.null_step_rad", rf.null_step_rad, 1e-4, 1.0)?;
+        count("refinement.null_steps", rf.null_steps, 0, 50)?;
+        count("refinement.control_spacing", rf.control_spacing, 1, 10_000)?;
+        count("refinement.level2_passes", rf.level2_passes, 0, 20)?;
+        count("refinement.line_search", rf.line_search, 1, 20)?;
         let vlm = &self.smask.vlm;
         if !(vlm.base_url.starts_with("http://") || vlm.base_url.starts_with("https://")) {
             return bad(

@@ -273,16 +273,49 @@ pub enum Method {
     M1,
     /// Reachability gate + execution-suitability score (Eq. 20–21).
     M2,
+    /// Full PhysV2A: M2's selection, the S-Mask, redundancy-first refinement and S-Mask-bounded
+    /// Cartesian relaxation (Section IV.F).
+    M3,
+    /// Ablation "reachability + SPD, no S-Mask": M3 with every mask cell 0 (each axis may move
+    /// by its full `b^max`).
+    #[serde(rename = "no-smask")]
+    NoSmask,
 }
 
 impl Method {
-    /// Name as written in traces (`m0`, `m1`, `m2`).
+    /// Every method, in the paper's order.
+    pub const ALL: [Self; 5] = [Self::M0, Self::M1, Self::M2, Self::M3, Self::NoSmask];
+
+    /// Name as written in traces (`m0`, `m1`, `m2`, `m3`, `no-smask`).
     pub fn as_str(self) -> &'static str {
         match self {
             Self::M0 => "m0",
             Self::M1 => "m1",
             Self::M2 => "m2",
+            Self::M3 => "m3",
+            Self::NoSmask => "no-smask",
         }
+    }
+
+    /// The method of a name written by [`Self::as_str`].
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.as_str() == s)
+    }
+
+    /// The paper's row label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::M0 => "M0 Visual-motion-only",
+            Self::M1 => "M1 IK-filtered selection (Full-Traj. IK)",
+            Self::M2 => "M2 Reachability-gated selection",
+            Self::M3 => "M3 Full PhysV2A",
+            Self::NoSmask => "Reachability + SPD, no S-Mask",
+        }
+    }
+
+    /// True for the methods that refine the selected trajectory.
+    pub fn refines(self) -> bool {
+        matches!(self, Self::M3 | Self::NoSmask)
     }
 }
 
@@ -349,6 +382,13 @@ pub struct Trace {
     /// and per-frame bounds), when one was requested.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub smask: Option<crate::smask::SmaskTrace>,
+    /// The refinement of the selected trajectory (methods `m3`, `no-smask`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refinement: Option<super::refine::Refinement>,
+    /// Trajectory statistics of the executed trajectory (the refined one when the method
+    /// refines), when the selected candidate has a complete joint trajectory.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub metrics: Option<super::metrics::TrajectoryMetrics>,
 }
 
 /// The translational velocity-manipulability ellipsoid at one waypoint: from the SVD of the
@@ -365,7 +405,7 @@ pub struct Ellipsoid {
 }
 
 /// Current trace schema version.
-pub const TRACE_SCHEMA_VERSION: u32 = 1;
+pub const TRACE_SCHEMA_VERSION: u32 = 2;
 
 /// Pose as a row `[x, y, z, qx, qy, qz, qw]` with `w ≥ 0`.
 pub fn pose_row(p: &crate::math::Pose) -> [f64; 7] {
@@ -384,5 +424,23 @@ impl Trace {
     /// The selected candidate.
     pub fn selected_candidate(&self) -> Option<&CandidateTrace> {
         self.selected.and_then(|i| self.candidates.get(i))
+    }
+
+    /// The joint trajectory the method executes: the refined one when it refined, else the
+    /// selected candidate's (when complete).
+    pub fn executed_joints(&self) -> Option<&[Vec<f64>]> {
+        if let Some(r) = &self.refinement {
+            return Some(r.joints.as_slice());
+        }
+        let c = self.selected_candidate()?;
+        c.joints.as_deref().filter(|j| j.len() == c.tcp.len())
+    }
+
+    /// The commanded TCP trajectory the method executes (rows `[x, y, z, qx, qy, qz, qw]`).
+    pub fn executed_tcp(&self) -> Option<&[[f64; 7]]> {
+        if let Some(r) = &self.refinement {
+            return Some(r.tcp.as_slice());
+        }
+        self.selected_candidate().map(|c| c.tcp.as_slice())
     }
 }

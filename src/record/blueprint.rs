@@ -11,7 +11,7 @@ use crate::plan::Trace;
 /// 3D world on the left; singularity map, funnel, time series and the reasons on the right.
 pub fn default_blueprint(t: &Trace) -> Blueprint {
     let world = Spatial3DView::new("World: candidates, robot, ellipsoids").with_origin("/world");
-    let map = Spatial2DView::new("Singularity map: σ_min(J_s) → vs log10 κ ↑")
+    let map = Spatial2DView::new("Singularity map: worst σ_min(J_s) → vs worst κ ↑ (log-log)")
         .with_origin("/singularity_map");
     let funnel = BarChartView::new("Gate funnel").with_origin("/gate/funnel");
     let series = TimeSeriesView::new("Selected trajectory").with_origin("/selected/series");
@@ -32,6 +32,29 @@ pub fn default_blueprint(t: &Trace) -> Blueprint {
         text.push(
             TimeSeriesView::new("S-Mask bounds (mm, °)")
                 .with_origin("/smask/series")
+                .into(),
+        );
+    }
+    if t.refinement.is_some() {
+        text.insert(
+            0,
+            TextDocumentView::new("Refinement")
+                .with_origin("/refinement/summary")
+                .into(),
+        );
+        text.push(
+            TimeSeriesView::new("Refinement: σ_min, log10 κ, AIRM before/after")
+                .with_origin("/refinement")
+                .with_contents([
+                    "/refinement/sigma_min/**",
+                    "/refinement/log10_kappa/**",
+                    "/refinement/airm/**",
+                ])
+                .into(),
+        );
+        text.push(
+            TimeSeriesView::new("Refinement: applied Δξ vs bound (mm, °)")
+                .with_origin("/refinement/delta_xi")
                 .into(),
         );
     }

@@ -28,8 +28,184 @@ fn log_kappa(k: f64) -> f64 {
     }
 }
 
-/// The singularity map's x scale: σ_min(J_s) in [0, ~1] is stretched to the width of log10 κ.
-const SIGMA_X_SCALE: f64 = 4.0;
+/// Width and height of the singularity map's canvas (scene units of the 2D view).
+const MAP_W: f64 = 4.0;
+const MAP_H: f64 = 3.0;
+
+/// The singularity map's axes: log10 σ_min(J_s) → and log10 κ(J_s) ↑, each over the range of
+/// the data widened to hold the safety thresholds, with 8 % padding.
+#[derive(Clone, Copy, Debug)]
+struct MapScale {
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+}
+
+impl MapScale {
+    fn new(sigmas: &[f64], kappas: &[f64], sigma_safe: f64, kappa_safe: f64) -> Self {
+        let ls = |s: f64| s.max(1e-6).log10();
+        let lk = |k: f64| {
+            if k.is_finite() {
+                k.max(1.0).log10()
+            } else {
+                6.0
+            }
+        };
+        let (mut x0, mut x1) = (ls(sigma_safe), ls(sigma_safe));
+        for &v in sigmas {
+            x0 = x0.min(ls(v));
+            x1 = x1.max(ls(v));
+        }
+        let (mut y0, mut y1) = (lk(kappa_safe), lk(kappa_safe));
+        for &v in kappas {
+            y0 = y0.min(lk(v));
+            y1 = y1.max(lk(v));
+        }
+        let pad = |a: f64, b: f64| {
+            let p = ((b - a) * 0.08).max(0.05);
+            (a - p, b + p)
+        };
+        let (x0, x1) = pad(x0, x1);
+        let (y0, y1) = pad(y0, y1);
+        Self { x0, x1, y0, y1 }
+    }
+
+    fn x(&self, sigma: f64) -> f32 {
+        ((sigma.max(1e-6).log10() - self.x0) / (self.x1 - self.x0) * MAP_W) as f32
+    }
+
+    fn y(&self, kappa: f64) -> f32 {
+        (-(log_kappa(kappa) - self.y0) / (self.y1 - self.y0) * MAP_H) as f32
+    }
+}
+
+/// The singularity map: every candidate with a complete joint trajectory at (worst σ_min, worst
+/// κ), coloured by verdict; the safety thresholds; decade ticks on both axes; the selected
+/// candidate before and after refinement.
+fn log_singularity_map(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStreamResult<()> {
+    let with_map: Vec<_> = t
+        .candidates
+        .iter()
+        .filter_map(|c| Some((c, c.features.worst_sigma_min?, c.features.worst_kappa?)))
+        .collect();
+    let after = t
+        .refinement
+        .as_ref()
+        .map(|r| (r.after.min_sigma_min, r.after.max_kappa));
+    let mut sig: Vec<f64> = with_map.iter().map(|x| x.1).collect();
+    let mut kap: Vec<f64> = with_map.iter().map(|x| x.2).collect();
+    if let Some((s, k)) = after {
+        sig.push(s);
+        kap.push(k);
+    }
+    let st = &t.settings;
+    let m = MapScale::new(&sig, &kap, st.sigma_min_safe, st.kappa_safe);
+    let (w, h) = (MAP_W as f32, MAP_H as f32);
+    if !with_map.is_empty() {
+        rec.log_static(
+            "singularity_map/candidates",
+            &Points2D::new(with_map.iter().map(|(_, s, k)| [m.x(*s), m.y(*k)]))
+                .with_colors(
+                    with_map
+                        .iter()
+                        .map(|(c, _, _)| verdict_color(c.verdict.stage())),
+                )
+                .with_radii([0.035])
+                .with_labels(
+                    with_map
+                        .iter()
+                        .map(|(c, s, k)| format!("#{} σ={s:.3} κ={k:.0}", c.id)),
+                )
+                .with_show_labels(false),
+        )?;
+    }
+    if let Some(c) = t.selected_candidate()
+        && let (Some(s), Some(k)) = (c.features.worst_sigma_min, c.features.worst_kappa)
+    {
+        rec.log_static(
+            "singularity_map/selected/before",
+            &Points2D::new([[m.x(s), m.y(k)]])
+                .with_colors([Color::from_rgb(255, 255, 255)])
+                .with_radii([0.07])
+                .with_labels([format!("selected #{} (gate)", c.id)]),
+        )?;
+        if let Some((sa, ka)) = after {
+            rec.log_static(
+                "singularity_map/selected/after",
+                &Points2D::new([[m.x(sa), m.y(ka)]])
+                    .with_colors([Color::from_rgb(255, 150, 40)])
+                    .with_radii([0.07])
+                    .with_labels(["refined"]),
+            )?;
+            rec.log_static(
+                "singularity_map/selected/arrow",
+                &LineStrips2D::new([vec![[m.x(s), m.y(k)], [m.x(sa), m.y(ka)]]])
+                    .with_colors([Color::from_rgb(255, 150, 40)])
+                    .with_radii([0.012]),
+            )?;
+        }
+    }
+    let (sx, ky) = (m.x(st.sigma_min_safe), m.y(st.kappa_safe));
+    rec.log_static(
+        "singularity_map/thresholds",
+        &LineStrips2D::new([vec![[sx, 0.0], [sx, -h]], vec![[0.0, ky], [w, ky]]])
+            .with_colors([Color::from_rgb(230, 60, 60), Color::from_rgb(230, 60, 60)])
+            .with_radii([0.008]),
+    )?;
+    rec.log_static(
+        "singularity_map/threshold_labels",
+        &Points2D::new([[sx + 0.05, -h + 0.1], [w - 0.6, ky - 0.12]])
+            .with_radii([0.001])
+            .with_colors([Color::from_rgb(230, 60, 60), Color::from_rgb(230, 60, 60)])
+            .with_labels([
+                format!("σ_safe {}", st.sigma_min_safe),
+                format!("κ_safe {}", st.kappa_safe),
+            ]),
+    )?;
+    // Frame and decade ticks.
+    let mut strips = vec![vec![[0.0, 0.0], [w, 0.0], [w, -h], [0.0, -h], [0.0, 0.0]]];
+    let mut tick_pts = Vec::new();
+    let mut tick_labels = Vec::new();
+    let mut d = m.x0.ceil() as i32;
+    while f64::from(d) <= m.x1 {
+        let x = m.x(10f64.powi(d));
+        strips.push(vec![[x, 0.0], [x, 0.08]]);
+        tick_pts.push([x, 0.22]);
+        tick_labels.push(format!("{}", 10f64.powi(d)));
+        d += 1;
+    }
+    let mut d = m.y0.ceil() as i32;
+    while f64::from(d) <= m.y1 {
+        let y = m.y(10f64.powi(d));
+        strips.push(vec![[0.0, y], [-0.08, y]]);
+        tick_pts.push([-0.35, y]);
+        tick_labels.push(format!("{}", 10f64.powi(d)));
+        d += 1;
+    }
+    rec.log_static(
+        "singularity_map/axes",
+        &LineStrips2D::new(strips)
+            .with_colors([Color::from_rgb(200, 200, 200)])
+            .with_radii([0.006]),
+    )?;
+    rec.log_static(
+        "singularity_map/ticks",
+        &Points2D::new(tick_pts)
+            .with_radii([0.001])
+            .with_labels(tick_labels),
+    )?;
+    rec.log_static(
+        "singularity_map/axis_labels",
+        &Points2D::new([[w * 0.5, 0.45], [-0.35, -h - 0.2]])
+            .with_radii([0.001])
+            .with_labels([
+                "worst σ_min(J_s) → (log scale)",
+                "worst κ(J_s) ↑ (log scale)",
+            ]),
+    )?;
+    Ok(())
+}
 
 pub(crate) fn log_gate(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStreamResult<()> {
     // Funnel.
@@ -118,70 +294,7 @@ pub(crate) fn log_gate(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStre
         )?;
     }
     // Singularity map.
-    let with_map: Vec<_> = t
-        .candidates
-        .iter()
-        .filter_map(|c| Some((c, c.features.worst_sigma_min?, c.features.worst_kappa?)))
-        .collect();
-    if !with_map.is_empty() {
-        rec.log_static(
-            "singularity_map/candidates",
-            &Points2D::new(
-                with_map
-                    .iter()
-                    .map(|(_, s, k)| [(s * SIGMA_X_SCALE) as f32, -(log_kappa(*k) as f32)]),
-            )
-            .with_colors(
-                with_map
-                    .iter()
-                    .map(|(c, _, _)| verdict_color(c.verdict.stage())),
-            )
-            .with_radii([0.03])
-            .with_labels(
-                with_map
-                    .iter()
-                    .map(|(c, s, k)| format!("#{} σ={s:.3} κ={k:.0}", c.id)),
-            )
-            .with_show_labels(false),
-        )?;
-    }
-    let sx = (t.settings.sigma_min_safe * SIGMA_X_SCALE) as f32;
-    let ky = -(t.settings.kappa_safe.log10() as f32);
-    rec.log_static(
-        "singularity_map/thresholds",
-        &LineStrips2D::new([vec![[sx, 0.0], [sx, -4.0]], vec![[0.0, ky], [4.5, ky]]])
-            .with_colors([Color::from_rgb(230, 60, 60), Color::from_rgb(230, 60, 60)])
-            .with_labels([
-                format!("σ_min = {}", t.settings.sigma_min_safe),
-                format!("κ = {}", t.settings.kappa_safe),
-            ]),
-    )?;
-    rec.log_static(
-        "singularity_map/axes",
-        &LineStrips2D::new([vec![[0.0, 0.0], [4.5, 0.0]], vec![[0.0, 0.0], [0.0, -4.0]]])
-            .with_colors([
-                Color::from_rgb(200, 200, 200),
-                Color::from_rgb(200, 200, 200),
-            ]),
-    )?;
-    rec.log_static(
-        "singularity_map/axis_labels",
-        &Points2D::new([
-            [4.5_f32, 0.0],
-            [0.0, -4.0],
-            [0.0, 0.0],
-            [4.0, 0.0],
-            [0.0, -3.0],
-        ])
-        .with_radii([0.001])
-        .with_labels([
-            format!("σ_min(J_s) → (×{SIGMA_X_SCALE})"),
-            "log10 κ(J_s) ↑".into(),
-            "0".into(),
-            "σ = 1".into(),
-            "κ = 1000".into(),
-        ]),
-    )?;
+    log_singularity_map(rec, t)?;
     // Selected trajectory: time series.
     if let Some(c) = t.selected_candidate() {
         let n = c.sigma_min.len();

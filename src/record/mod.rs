@@ -28,10 +28,17 @@
 //! | `/smask/series/{phase,bound_Tx…bound_Rz}` | Scalars on `frame` | phase index; per-frame bounds (mm, °) |
 //! | `/world/selected/smask_bounds` | Boxes3D on `frame` | translational bounds around the selected TCP |
 //!
-//! Later slices add `/world/after/…` (refined trajectory) beside `/world/before/…`.
+//! | `/world/after/tcp` | LineStrips3D | the refined commanded TCP path (methods m3, no-smask) |
+//! | `/world/after/ellipsoid` | Ellipsoids3D on `frame` | ellipsoids along the refined trajectory |
+//! | `/refinement/{sigma_min,log10_kappa,airm}/{before,after}` | Scalars on `frame` | per-frame conditioning before and after |
+//! | `/refinement/delta_xi/<axis>/{applied,bound,neg_bound}` | Scalars on `frame` | applied Δξ against ±bound (mm, °) |
+//! | `/refinement/level` | Scalars on `frame` | which level produced each frame's joints |
+//! | `/refinement/summary` | TextDocument | metrics before → after, levels, effort, revalidation |
+//! | `/singularity_map/selected/{before,after,arrow}` | Points2D, LineStrips2D | the selected candidate before and after refinement |
 
 mod blueprint;
 mod gate;
+mod refine;
 mod smask;
 mod world;
 
@@ -62,6 +69,7 @@ pub fn record(
     world::log_world(rec, trace, robot).map_err(rr_err)?;
     gate::log_gate(rec, trace).map_err(rr_err)?;
     smask::log_smask(rec, trace).map_err(rr_err)?;
+    refine::log_refinement(rec, trace).map_err(rr_err)?;
     Ok(())
 }
 

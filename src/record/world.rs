@@ -223,7 +223,8 @@ pub(crate) fn log_world(
                     .with_show_labels(false),
             )?;
         }
-        if let (Some(spec), Some(joints)) = (robot, &c.joints) {
+        // The robot follows the executed (refined, when the method refines) joints.
+        if let (Some(spec), Some(joints)) = (robot, t.executed_joints()) {
             log_robot(rec, t, spec, joints)?;
         }
     }

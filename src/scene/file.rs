@@ -3,8 +3,60 @@
 
 use serde::{Deserialize, Serialize};
 
-/// The schema version this program reads and writes.
-pub const SCHEMA_VERSION: u32 = 1;
+/// The schema version this program writes. Version 1 (no object geometry, no target region)
+/// is still read; its task success falls back to `task.target.tolerance`.
+pub const SCHEMA_VERSION: u32 = 2;
+
+/// The schema versions this program reads.
+pub const READS_SCHEMA_VERSIONS: [u32; 2] = [1, 2];
+
+/// The shape of an object or a target region.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Shape {
+    /// A box with full extents `size_m` along its frame's axes.
+    Box,
+    /// A cylinder along its frame's z axis: `size_m` = [diameter, diameter, height].
+    Cylinder,
+}
+
+/// The manipulated object's geometry (schema 2), in the object frame of the trajectory
+/// (centred at the frame origin).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectFile {
+    /// Shape.
+    pub shape: Shape,
+    /// Full extents along the object frame's x, y, z (m).
+    pub size_m: [f64; 3],
+}
+
+/// What the target region is (decides the success criterion; README "Execution model").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RegionKind {
+    /// A shelf slot: the object must end inside the box (book shelving).
+    Slot,
+    /// A bowl: the object's centre within the inner rim minus the object's half footprint.
+    Bowl,
+    /// A hole: lateral offset and tilt of the object's axis within the tolerances (peg).
+    Hole,
+    /// A tray: the object's footprint inside the tray's rectangle.
+    Tray,
+}
+
+/// The target region (schema 2), in the base frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegionFile {
+    /// Kind.
+    pub kind: RegionKind,
+    /// Region frame (centre; z up for bowls, holes and trays, the slot's axes for a slot).
+    pub pose: PoseFile,
+    /// Inner extents along the region frame's axes (m); a bowl or hole: [diameter, diameter,
+    /// depth].
+    pub size_m: [f64; 3],
+}
 
 /// A pose: `position` + `quaternion_xyzw`, or a row-major 4 × 4 `matrix`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -94,6 +146,9 @@ pub struct TargetFile {
     pub pose: PoseFile,
     /// Per-axis tolerances.
     pub tolerance: ToleranceFile,
+    /// Target region (schema 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub region: Option<RegionFile>,
 }
 
 /// The task.
@@ -139,4 +194,7 @@ pub struct SceneFile {
     /// Task.
     #[serde(default)]
     pub task: TaskFile,
+    /// Object geometry (schema 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub object: Option<ObjectFile>,
 }

@@ -8,8 +8,8 @@ pub mod import;
 pub mod synth;
 
 pub use file::{
-    GraspFile, PoseFile, RobotFile, SCHEMA_VERSION, SceneFile, TargetFile, TaskFile, ToleranceFile,
-    TrajectoryFrameFile,
+    GraspFile, ObjectFile, PoseFile, READS_SCHEMA_VERSIONS, RegionFile, RegionKind, RobotFile,
+    SCHEMA_VERSION, SceneFile, Shape, TargetFile, TaskFile, ToleranceFile, TrajectoryFrameFile,
 };
 
 use crate::math::{Pose, quat};
@@ -171,14 +171,28 @@ impl Scene {
 
     /// Validates a parsed file.
     pub fn from_file(file: SceneFile, src: &str, default_id: &str) -> Result<Self> {
-        if file.schema_version != SCHEMA_VERSION {
+        if !file::READS_SCHEMA_VERSIONS.contains(&file.schema_version) {
             return Err(err(
                 src,
                 "schema_version",
                 format!(
-                    "{} is not supported (this program reads {SCHEMA_VERSION})",
-                    file.schema_version
+                    "{} is not supported (this program reads {:?})",
+                    file.schema_version,
+                    file::READS_SCHEMA_VERSIONS
                 ),
+            ));
+        }
+        let size_ok = |v: &[f64; 3]| {
+            v.iter()
+                .position(|x| !(x.is_finite() && *x > 0.0 && *x <= 10.0))
+        };
+        if let Some(o) = &file.object
+            && let Some(i) = size_ok(&o.size_m)
+        {
+            return Err(err(
+                src,
+                &format!("object.size_m[{i}]"),
+                format!("{} is not a size in (0, 10] m", o.size_m[i]),
             ));
         }
         let mut warnings = Vec::new();
@@ -302,6 +316,16 @@ impl Scene {
                             format!("{} is not a non-negative finite tolerance", v[i]),
                         ));
                     }
+                }
+                if let Some(r) = &t.region {
+                    if let Some(i) = size_ok(&r.size_m) {
+                        return Err(err(
+                            src,
+                            &format!("task.target.region.size_m[{i}]"),
+                            format!("{} is not a size in (0, 10] m", r.size_m[i]),
+                        ));
+                    }
+                    pose_from_file(&r.pose, src, "task.target.region.pose", &mut warnings)?;
                 }
                 Some(pose_from_file(
                     &t.pose,

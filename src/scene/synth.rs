@@ -11,8 +11,8 @@
 use rand::{Rng, RngExt as _, SeedableRng as _};
 
 use super::file::{
-    GraspFile, PoseFile, RobotFile, SCHEMA_VERSION, SceneFile, TargetFile, TaskFile, ToleranceFile,
-    TrajectoryFrameFile,
+    GraspFile, ObjectFile, PoseFile, RegionFile, RegionKind, RobotFile, SCHEMA_VERSION, SceneFile,
+    Shape, TargetFile, TaskFile, ToleranceFile, TrajectoryFrameFile,
 };
 use crate::math::{Mat3, Pose, Vec3, so3};
 
@@ -216,6 +216,51 @@ pub fn generate(task: &str, seed: u64) -> Option<SceneFile> {
     let grasps = (0..GRASPS)
         .map(|i| grasp(&sp, &obj0, &mut rng, i))
         .collect();
+    // Object geometry and the target region (schema 2).
+    let size = [2.0 * sp.half.x, 2.0 * sp.half.y, 2.0 * sp.half.z];
+    let object = ObjectFile {
+        shape: if sp.cylinder {
+            Shape::Cylinder
+        } else {
+            Shape::Box
+        },
+        size_m: size,
+    };
+    let region = match task {
+        // The slot: the book's frame at the target, 1 cm clearance per side on every axis.
+        "book" => RegionFile {
+            kind: RegionKind::Slot,
+            pose: PoseFile::from_pose(&target_pose),
+            size_m: [size[0] + 0.02, size[1] + 0.02, size[2] + 0.02],
+        },
+        // The bowl: inner diameter 14 cm, 6 cm deep, standing on the table.
+        "bowl" => RegionFile {
+            kind: RegionKind::Bowl,
+            pose: PoseFile::from_pose(&Pose::new(
+                Mat3::identity(),
+                Vec3::new(target.x, target.y, 0.03),
+            )),
+            size_m: [0.14, 0.14, 0.06],
+        },
+        // The hole: 3.8 cm for the 3 cm peg (4 mm radial clearance with its chamfer), 6 cm deep.
+        "peg" => RegionFile {
+            kind: RegionKind::Hole,
+            pose: PoseFile::from_pose(&Pose::new(
+                Mat3::identity(),
+                Vec3::new(target.x, target.y, 0.03),
+            )),
+            size_m: [0.038, 0.038, 0.06],
+        },
+        // The tray: 30 × 22 cm inside, 3 cm rim, its floor at 1.5 cm, aligned with the target.
+        _ => RegionFile {
+            kind: RegionKind::Tray,
+            pose: PoseFile::from_pose(&Pose::new(
+                target_rot,
+                Vec3::new(target.x, target.y, 0.015 + 0.015),
+            )),
+            size_m: [0.30, 0.22, 0.03],
+        },
+    };
     Some(SceneFile {
         schema_version: SCHEMA_VERSION,
         id: Some(format!("{task}-seed{seed}")),
@@ -224,6 +269,7 @@ pub fn generate(task: &str, seed: u64) -> Option<SceneFile> {
             ..RobotFile::default()
         },
         table_z: 0.0,
+        object: Some(object),
         trajectory,
         grasps,
         task: TaskFile {
@@ -237,6 +283,7 @@ pub fn generate(task: &str, seed: u64) -> Option<SceneFile> {
                     position_m: sp.tol_pos,
                     rotation_rad: sp.tol_rot,
                 },
+                region: Some(region),
             }),
         },
     })

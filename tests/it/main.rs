@@ -14,6 +14,7 @@
 mod bad_input;
 mod cli;
 mod common;
+mod eval;
 mod export;
 mod gate_ik;
 mod import;
@@ -24,6 +25,7 @@ mod qgmm;
 #[cfg(feature = "rerun")]
 mod record;
 mod reference;
+mod refine;
 mod scene;
 mod smask;
 mod urdf_errors;

@@ -54,6 +54,7 @@ fn crafted(grasps: Vec<Pose>, waypoint_override: Option<(usize, Pose)>) -> Scene
             ..RobotFile::default()
         },
         table_z: 0.0,
+        object: None,
         trajectory,
         grasps: grasps
             .iter()
