@@ -6,6 +6,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 VENV="${PHYSV2A_RERUN_VENV:-$HOME/.cache/physv2a-rerun-venv}"
+# The same persistent build as .ci/run (a bare `cargo run` would rebuild everything in ./target).
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/physv2a-target}"
 if [ ! -x "$VENV/bin/rerun" ]; then
   python3 -m venv "$VENV"
   "$VENV/bin/pip" install -q "rerun-sdk==0.36.3"

@@ -32,7 +32,7 @@ pub fn success_svg(r: &Report) -> crate::Result<String> {
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(48)
-            .build_cartesian_2d(0.0..groups.len() as f64, 0.0..100.0)
+            .build_cartesian_2d(0.0..groups.len() as f64, 0.0..130.0)
             .map_err(err)?;
         let g2 = groups.clone();
         chart
@@ -48,6 +48,14 @@ pub fn success_svg(r: &Report) -> crate::Result<String> {
                 }
             })
             .y_desc("task SR (%)")
+            .y_labels(14)
+            .y_label_formatter(&|y| {
+                if *y <= 100.0 {
+                    format!("{y:.0}")
+                } else {
+                    String::new()
+                }
+            })
             .draw()
             .map_err(err)?;
         for (mi, m) in r.method_order.iter().enumerate() {
@@ -75,7 +83,7 @@ pub fn success_svg(r: &Report) -> crate::Result<String> {
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
+            .position(SeriesLabelPosition::UpperLeft)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .draw()
@@ -112,6 +120,7 @@ pub fn airm_svg(task: &str, trial: usize, before: &[f64], after: &[f64]) -> crat
             .map_err(err)?;
         chart
             .configure_mesh()
+            .x_label_formatter(&|x| format!("{x:.0}"))
             .x_desc("frame")
             .y_desc("AIRM(M_t, M_c,t)")
             .draw()

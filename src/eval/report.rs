@@ -256,20 +256,29 @@ pub fn build(
             }
         })
         .collect();
-    let representative = results
+    // The representative refined trial: among M3's trials in which level 2 ran (else any
+    // refined one), the one whose mean-AIRM change is the median change.
+    let mut refined: Vec<(&TrialResult, f64)> = results
         .iter()
-        .filter(|r| r.method == Method::M3)
-        .find(|r| r.levels_used.as_ref().is_some_and(|l| l.contains(&2)))
-        .or_else(|| {
-            results
-                .iter()
-                .find(|r| r.method == Method::M3 && r.airm_frames.is_some())
+        .filter(|r| r.method == Method::M3 && r.airm_frames.is_some())
+        .filter_map(|r| {
+            let (b, a) = r.airm_frames.as_ref()?;
+            let n = b.len().max(1) as f64;
+            Some((r, (a.iter().sum::<f64>() - b.iter().sum::<f64>()) / n))
         })
-        .and_then(|r| {
-            r.airm_frames
-                .as_ref()
-                .map(|(b, a)| (r.task.clone(), r.trial, b.clone(), a.clone()))
-        });
+        .collect();
+    if refined
+        .iter()
+        .any(|(r, _)| r.levels_used.as_ref().is_some_and(|l| l.contains(&2)))
+    {
+        refined.retain(|(r, _)| r.levels_used.as_ref().is_some_and(|l| l.contains(&2)));
+    }
+    refined.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let representative = refined.get(refined.len() / 2).and_then(|(r, _)| {
+        r.airm_frames
+            .as_ref()
+            .map(|(b, a)| (r.task.clone(), r.trial, b.clone(), a.clone()))
+    });
     let mut rep = Report {
         methods: out,
         trials,
@@ -324,21 +333,28 @@ fn findings(r: &Report) -> Vec<Finding> {
     }
     if let (Some(m3), Some(ns)) = (g("m3"), g("no-smask")) {
         f.push(Finding {
-            claim: "no-S-Mask has the best AIRM and σ_min but the largest deviations".into(),
-            holds: ns.mean_airm.mean <= m3.mean_airm.mean
-                && ns.min_sigma_min.mean >= m3.min_sigma_min.mean
-                && ns.pos_adj_mm.mean > m3.pos_adj_mm.mean
+            claim: "no-S-Mask has a better (lower) mean AIRM than M3".into(),
+            holds: ns.mean_airm.mean <= m3.mean_airm.mean,
+            evidence: format!(
+                "mean AIRM {:.3} vs M3 {:.3}",
+                ns.mean_airm.mean, m3.mean_airm.mean
+            ),
+        });
+        f.push(Finding {
+            claim: "no-S-Mask has a better (higher) minimum σ_min than M3".into(),
+            holds: ns.min_sigma_min.mean >= m3.min_sigma_min.mean,
+            evidence: format!(
+                "min σ_min {:.4} vs M3 {:.4}",
+                ns.min_sigma_min.mean, m3.min_sigma_min.mean
+            ),
+        });
+        f.push(Finding {
+            claim: "no-S-Mask has larger position and rotation adjustments than M3".into(),
+            holds: ns.pos_adj_mm.mean > m3.pos_adj_mm.mean
                 && ns.rot_adj_deg.mean > m3.rot_adj_deg.mean,
             evidence: format!(
-                "AIRM {:.3} vs M3 {:.3}; min σ_min {:.4} vs {:.4}; adjustment {:.2} mm / {:.2}° vs {:.2} mm / {:.2}°",
-                ns.mean_airm.mean,
-                m3.mean_airm.mean,
-                ns.min_sigma_min.mean,
-                m3.min_sigma_min.mean,
-                ns.pos_adj_mm.mean,
-                ns.rot_adj_deg.mean,
-                m3.pos_adj_mm.mean,
-                m3.rot_adj_deg.mean
+                "{:.2} mm / {:.2}° vs M3 {:.2} mm / {:.2}°",
+                ns.pos_adj_mm.mean, ns.rot_adj_deg.mean, m3.pos_adj_mm.mean, m3.rot_adj_deg.mean
             ),
         });
         f.push(Finding {

@@ -59,11 +59,13 @@ pub fn default_blueprint(t: &Trace) -> Blueprint {
         );
     }
     let right = Vertical::new([
-        Horizontal::new([map.into(), funnel.into()]).into(),
+        Horizontal::new([map.into(), funnel.into()])
+            .with_column_shares([1.6, 1.0])
+            .into(),
         series.into(),
         Tabs::new(text).into(),
     ])
-    .with_row_shares([1.0, 0.8, 1.2]);
+    .with_row_shares([1.3, 0.7, 1.2]);
     Blueprint::new(Horizontal::new([world.into(), right.into()]).with_column_shares([1.4, 1.0]))
         .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
         .with_time_panel(TimePanel::new().with_timeline("frame"))

@@ -42,14 +42,27 @@ struct MapScale {
     y1: f64,
 }
 
+/// The map shows σ_min down to 1e-4 and κ up to 1e5; beyond, a candidate sits on the edge
+/// (its hover label keeps the value).
+const MAP_SIGMA_FLOOR: f64 = 1e-4;
+const MAP_KAPPA_CEIL: f64 = 1e5;
+
+/// A decade's tick label, short.
+fn decade_label(d: i32) -> String {
+    match d {
+        -2..=2 => format!("{}", 10f64.powi(d)),
+        _ => format!("1e{d}"),
+    }
+}
+
 impl MapScale {
     fn new(sigmas: &[f64], kappas: &[f64], sigma_safe: f64, kappa_safe: f64) -> Self {
-        let ls = |s: f64| s.max(1e-6).log10();
+        let ls = |s: f64| s.max(MAP_SIGMA_FLOOR).log10();
         let lk = |k: f64| {
             if k.is_finite() {
-                k.max(1.0).log10()
+                k.clamp(1.0, MAP_KAPPA_CEIL).log10()
             } else {
-                6.0
+                MAP_KAPPA_CEIL.log10()
             }
         };
         let (mut x0, mut x1) = (ls(sigma_safe), ls(sigma_safe));
@@ -72,11 +85,20 @@ impl MapScale {
     }
 
     fn x(&self, sigma: f64) -> f32 {
-        ((sigma.max(1e-6).log10() - self.x0) / (self.x1 - self.x0) * MAP_W) as f32
+        ((sigma.max(MAP_SIGMA_FLOOR).log10() - self.x0) / (self.x1 - self.x0) * MAP_W) as f32
     }
 
     fn y(&self, kappa: f64) -> f32 {
-        (-(log_kappa(kappa) - self.y0) / (self.y1 - self.y0) * MAP_H) as f32
+        let k = log_kappa(kappa).min(MAP_KAPPA_CEIL.log10());
+        (-(k - self.y0) / (self.y1 - self.y0) * MAP_H) as f32
+    }
+
+    /// Decades inside `[a, b]`, thinned to at most three (labels keep their size in pixels,
+    /// so a small view fits only a few).
+    fn decades(a: f64, b: f64) -> Vec<i32> {
+        let all: Vec<i32> = (a.ceil() as i32..=b.floor() as i32).collect();
+        let step = all.len().div_ceil(3).max(1);
+        all.into_iter().step_by(step).collect()
     }
 }
 
@@ -128,7 +150,8 @@ fn log_singularity_map(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStre
             &Points2D::new([[m.x(s), m.y(k)]])
                 .with_colors([Color::from_rgb(255, 255, 255)])
                 .with_radii([0.07])
-                .with_labels([format!("selected #{} (gate)", c.id)]),
+                .with_labels([format!("selected #{} at the gate", c.id)])
+                .with_show_labels(false),
         )?;
         if let Some((sa, ka)) = after {
             rec.log_static(
@@ -136,7 +159,8 @@ fn log_singularity_map(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStre
                 &Points2D::new([[m.x(sa), m.y(ka)]])
                     .with_colors([Color::from_rgb(255, 150, 40)])
                     .with_radii([0.07])
-                    .with_labels(["refined"]),
+                    .with_labels(["selected, refined"])
+                    .with_show_labels(false),
             )?;
             rec.log_static(
                 "singularity_map/selected/arrow",
@@ -155,7 +179,7 @@ fn log_singularity_map(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStre
     )?;
     rec.log_static(
         "singularity_map/threshold_labels",
-        &Points2D::new([[sx + 0.05, -h + 0.1], [w - 0.6, ky - 0.12]])
+        &Points2D::new([[sx + 0.35, -h + 0.15], [w - 0.45, ky - 0.15]])
             .with_radii([0.001])
             .with_colors([Color::from_rgb(230, 60, 60), Color::from_rgb(230, 60, 60)])
             .with_labels([
@@ -167,21 +191,17 @@ fn log_singularity_map(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStre
     let mut strips = vec![vec![[0.0, 0.0], [w, 0.0], [w, -h], [0.0, -h], [0.0, 0.0]]];
     let mut tick_pts = Vec::new();
     let mut tick_labels = Vec::new();
-    let mut d = m.x0.ceil() as i32;
-    while f64::from(d) <= m.x1 {
+    for d in MapScale::decades(m.x0, m.x1) {
         let x = m.x(10f64.powi(d));
         strips.push(vec![[x, 0.0], [x, 0.08]]);
-        tick_pts.push([x, 0.22]);
-        tick_labels.push(format!("{}", 10f64.powi(d)));
-        d += 1;
+        tick_pts.push([x, 0.25]);
+        tick_labels.push(decade_label(d));
     }
-    let mut d = m.y0.ceil() as i32;
-    while f64::from(d) <= m.y1 {
+    for d in MapScale::decades(m.y0, m.y1) {
         let y = m.y(10f64.powi(d));
         strips.push(vec![[0.0, y], [-0.08, y]]);
-        tick_pts.push([-0.35, y]);
-        tick_labels.push(format!("{}", 10f64.powi(d)));
-        d += 1;
+        tick_pts.push([-0.4, y]);
+        tick_labels.push(decade_label(d));
     }
     rec.log_static(
         "singularity_map/axes",
@@ -197,11 +217,12 @@ fn log_singularity_map(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStre
     )?;
     rec.log_static(
         "singularity_map/axis_labels",
-        &Points2D::new([[w * 0.5, 0.45], [-0.35, -h - 0.2]])
+        &Points2D::new([[w * 0.5, 0.75], [0.9, -h - 0.25], [w * 0.5, 1.2]])
             .with_radii([0.001])
             .with_labels([
                 "worst σ_min(J_s) → (log scale)",
                 "worst κ(J_s) ↑ (log scale)",
+                "white ring: selected (gate) · orange: after refinement",
             ]),
     )?;
     Ok(())

@@ -289,3 +289,35 @@ fn synthetic_scenes_are_schema_2_and_version_1_still_reads() {
         .to_string();
     assert!(e.contains("task.target.region.size_m[0]"), "{e}");
 }
+
+#[test]
+fn eval_runs_on_scene_files_given() {
+    let dir = tmp("scenes");
+    for n in ["tray", "peg"] {
+        std::fs::copy(
+            asset(&format!("scenes/{n}.json")),
+            dir.join(format!("{n}.json")),
+        )
+        .unwrap();
+    }
+    let out = dir.join("out");
+    let (code, stdout, stderr) = run(&[
+        "eval",
+        "--scenes",
+        dir.to_str().unwrap(),
+        "--methods",
+        "m2,m3",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let j: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    // One trial per file, grouped by the scenes' task ids.
+    assert_eq!(j["tasks"], serde_json::json!(["peg", "tray"]));
+    assert_eq!(j["methods"]["m3"]["trials"], 2);
+    assert!(out.join("report.md").is_file());
+    let (code, _, _) = run(&["eval", "--scenes", out.to_str().unwrap()]);
+    assert_eq!(code, 2, "a directory without scenes is bad input");
+    let _ = std::fs::remove_dir_all(&dir);
+}
