@@ -27,6 +27,8 @@ pub mod robot;
 pub mod scene;
 pub mod session;
 pub mod smask;
+#[cfg(feature = "gui")]
+pub mod ui;
 
 pub use error::{Error, Result};
 /// Re-export of the linear-algebra crate used in every public signature.

@@ -7,6 +7,8 @@
 
 mod args;
 mod eval_cmd;
+#[cfg(feature = "gui")]
+mod gui_cmd;
 mod qgmm_cmd;
 mod record_cmd;
 mod robot_cmd;
@@ -52,6 +54,10 @@ enum Command {
     Qgmm(qgmm_cmd::QgmmCmd),
     /// Plan a scene: fusion, reachability gate, score, selection.
     Run(run_cmd::RunArgs),
+    /// The debugger panel: inspect every rejection, edit thresholds and S-Mask cells, re-run
+    /// live (feature `gui`).
+    #[cfg(feature = "gui")]
+    Gui(gui_cmd::GuiArgs),
     /// Evaluate every method on seeded trials of the four synthetic tasks (or given scenes);
     /// writes report.md, report.json and SVG figures.
     Eval(eval_cmd::EvalArgs),
@@ -166,6 +172,8 @@ pub(crate) fn main() -> ExitCode {
         Command::Qgmm(cmd) => qgmm_cmd::run(cmd),
         Command::Run(a) => run_cmd::run(&a),
         Command::Eval(a) => eval_cmd::run(&a),
+        #[cfg(feature = "gui")]
+        Command::Gui(a) => gui_cmd::run(&a),
         Command::Demo { viewer } => session_cmd::demo(&viewer),
         Command::Replay {
             session,

@@ -17,6 +17,8 @@ mod common;
 mod eval;
 mod export;
 mod gate_ik;
+#[cfg(feature = "gui")]
+mod gui;
 mod import;
 mod kinematics;
 mod mutation;

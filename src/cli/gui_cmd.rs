@@ -1,0 +1,72 @@
+//! `physv2a gui [SCENE|SESSION]`: the debugger panel.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context as _, Result};
+use clap::Args;
+
+use physv2a::plan::Method;
+use physv2a::scene::Scene;
+
+#[derive(Args, Debug)]
+pub(crate) struct GuiArgs {
+    /// A scene file or a saved `*.session.json` (default: the shipped demo scene, method m3).
+    input: Option<PathBuf>,
+    /// Settings file (JSON, any subset of fields; a session brings its own).
+    #[arg(long)]
+    settings: Option<PathBuf>,
+    /// Method to start with (a session brings its own).
+    #[arg(long, value_enum, default_value_t = super::run_cmd::MethodArg::M3)]
+    method: super::run_cmd::MethodArg,
+    /// Name of the session "Save session" writes (`sessions/<name>.session.json`).
+    #[arg(long, default_value = "panel")]
+    session_name: String,
+}
+
+pub(crate) fn run(a: &GuiArgs) -> Result<()> {
+    let (scene, src, base, settings, method, mask) = match &a.input {
+        None => {
+            let scene = Scene::parse(super::session_cmd::DEMO_SCENE, "assets/scenes/demo.json")
+                .context("the shipped demo scene")?;
+            let mask = physv2a::smask::suggest_heuristic(&scene)?;
+            let settings = super::run_cmd::load_settings(a.settings.as_deref())?;
+            (
+                scene,
+                "assets/scenes/demo.json".to_owned(),
+                PathBuf::from("."),
+                settings,
+                Method::M3,
+                Some(mask),
+            )
+        }
+        Some(p) if p.to_string_lossy().ends_with(".session.json") => {
+            let session = super::record_cmd::load_session(p)?;
+            let src = p.display().to_string();
+            let scene = Scene::from_file(session.scene.clone(), &src, &session.scene_id)?;
+            let base = p.parent().unwrap_or(Path::new(".")).to_path_buf();
+            (
+                scene,
+                src,
+                base,
+                session.settings.clone(),
+                session.method,
+                session.mask.clone(),
+            )
+        }
+        Some(p) => {
+            let scene = Scene::load(p)?;
+            let settings = super::run_cmd::load_settings(a.settings.as_deref())?;
+            let method: Method = a.method.into();
+            let mask = if method == Method::M3 {
+                Some(physv2a::smask::suggest_heuristic(&scene)?)
+            } else {
+                None
+            };
+            let base = p.parent().unwrap_or(Path::new(".")).to_path_buf();
+            (scene, p.display().to_string(), base, settings, method, mask)
+        }
+    };
+    let ws = physv2a::ui::workspace(scene, &base, &src, &settings)?;
+    physv2a::ui::run(ws, settings, method, mask, a.session_name.clone())?;
+    Ok(())
+}

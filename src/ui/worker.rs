@@ -1,0 +1,146 @@
+//! The panel's background planner: re-runs the gate and the refinement on a worker thread so
+//! the UI never blocks. A newer request supersedes the ones still queued, and a result that is
+//! older than the latest request is dropped by [`Worker::poll`].
+
+use std::sync::Arc;
+use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
+
+use crate::plan::{Method, Planner, Settings, Shell, Trace};
+use crate::reach::Gmm;
+use crate::robot::Model;
+use crate::scene::Scene;
+use crate::smask::MaskFile;
+
+/// What a run reads that does not change between edits.
+#[derive(Debug)]
+pub struct Workspace {
+    /// The scene.
+    pub scene: Scene,
+    /// Its robot.
+    pub model: Model,
+    /// Its QGMM prior.
+    pub gmm: Gmm,
+    /// The model's τ.
+    pub model_threshold: f64,
+    /// The workspace shell.
+    pub shell: Shell,
+}
+
+/// One re-run request.
+#[derive(Clone, Debug)]
+pub struct Job {
+    /// Increases with every request.
+    pub generation: u64,
+    /// Settings (validated by the caller).
+    pub settings: Settings,
+    /// Method.
+    pub method: Method,
+    /// S-Mask.
+    pub mask: Option<MaskFile>,
+}
+
+/// A finished run.
+#[derive(Debug)]
+pub struct Done {
+    /// The request's generation.
+    pub generation: u64,
+    /// The trace, or the error text.
+    pub result: Result<Trace, String>,
+    /// Wall time (ms).
+    pub millis: f64,
+}
+
+/// The worker thread and its channels.
+#[derive(Debug)]
+pub struct Worker {
+    tx: Sender<Job>,
+    rx: Receiver<Done>,
+    latest: u64,
+    running: bool,
+}
+
+fn run_job(ws: &Workspace, job: &Job) -> Result<Trace, String> {
+    let planner = Planner {
+        model: &ws.model,
+        gmm: &ws.gmm,
+        model_threshold: ws.model_threshold,
+        settings: &job.settings,
+        shell: ws.shell,
+    };
+    planner
+        .run_with_mask(&ws.scene, job.method, job.mask.clone())
+        .map_err(|e| e.to_string())
+}
+
+impl Worker {
+    /// Starts the thread.
+    pub fn start(ws: Arc<Workspace>) -> Self {
+        let (tx, jobs) = channel::<Job>();
+        let (done, rx) = channel::<Done>();
+        let _handle = std::thread::Builder::new()
+            .name("physv2a-planner".into())
+            .spawn(move || {
+                while let Ok(mut job) = jobs.recv() {
+                    // Supersede: only the newest queued request runs.
+                    while let Ok(newer) = jobs.try_recv() {
+                        job = newer;
+                    }
+                    let t = std::time::Instant::now();
+                    let result = run_job(&ws, &job);
+                    let d = Done {
+                        generation: job.generation,
+                        result,
+                        millis: t.elapsed().as_secs_f64() * 1e3,
+                    };
+                    if done.send(d).is_err() {
+                        break;
+                    }
+                }
+            });
+        Self {
+            tx,
+            rx,
+            latest: 0,
+            running: false,
+        }
+    }
+
+    /// Requests a run; returns its generation.
+    pub fn request(&mut self, settings: Settings, method: Method, mask: Option<MaskFile>) -> u64 {
+        self.latest += 1;
+        self.running = true;
+        let _sent = self.tx.send(Job {
+            generation: self.latest,
+            settings,
+            method,
+            mask,
+        });
+        self.latest
+    }
+
+    /// The newest finished run, if it is the latest request's (older ones are dropped).
+    pub fn poll(&mut self) -> Option<Done> {
+        let mut out = None;
+        loop {
+            match self.rx.try_recv() {
+                Ok(d) if d.generation == self.latest => {
+                    self.running = false;
+                    out = Some(d);
+                }
+                Ok(_) => {}
+                Err(TryRecvError::Empty | TryRecvError::Disconnected) => break,
+            }
+        }
+        out
+    }
+
+    /// True while the latest request has not come back.
+    pub fn busy(&self) -> bool {
+        self.running
+    }
+
+    /// The latest request's generation.
+    pub fn latest(&self) -> u64 {
+        self.latest
+    }
+}

@@ -1,0 +1,161 @@
+//! The debugger panel (issue 13), driven offscreen through egui_kittest on wgpu (lavapipe on
+//! CI): it plans on open, an edited threshold re-runs on the worker thread and shows the
+//! difference, undo restores the previous result, the S-Mask grid edits cells, and the views
+//! are rendered to `screenshots_offscreen/` for review.
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use eframe::egui;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+use physv2a::plan::{Method, Settings};
+use physv2a::scene::Scene;
+use physv2a::ui::{EditState, PanelApp};
+
+use crate::common::asset;
+
+fn app(method: Method) -> PanelApp {
+    let path = asset("scenes/tray.json");
+    let scene = Scene::load(std::path::Path::new(&path)).unwrap();
+    let mask = physv2a::smask::suggest_heuristic(&scene).unwrap();
+    let settings = Settings::default();
+    let ws = physv2a::ui::workspace(scene, std::path::Path::new("."), &path, &settings).unwrap();
+    let edit = EditState {
+        settings,
+        method,
+        mask: Some(mask),
+        changed_cells: Vec::new(),
+    };
+    let mut a = PanelApp::new(Arc::new(ws), edit, "gui-test".into());
+    a.stable_display = true;
+    a
+}
+
+fn harness(a: PanelApp) -> Harness<'static, PanelApp> {
+    Harness::builder()
+        .with_size(egui::vec2(1500.0, 950.0))
+        .with_pixels_per_point(1.0)
+        .build_ui_state(|ui, app: &mut PanelApp| app.show(ui), a)
+}
+
+/// Steps the harness until the worker has answered.
+fn settle(h: &mut Harness<'_, PanelApp>) {
+    let t = Instant::now();
+    loop {
+        h.run_steps(2);
+        if !h.state().busy() && h.state().trace.is_some() {
+            h.run_steps(3);
+            return;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(60),
+            "the worker did not answer"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn snapshot(h: &mut Harness<'_, PanelApp>, name: &str) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("screenshots_offscreen");
+    h.snapshot_options(
+        name,
+        &egui_kittest::SnapshotOptions::new()
+            .output_path(dir)
+            .threshold(2.0)
+            .max_failed_pixels(2000),
+    );
+}
+
+#[test]
+fn the_panel_plans_edits_rerun_undo_and_renders() {
+    let mut h = harness(app(Method::M3));
+    settle(&mut h);
+    let first = h.state().trace.clone().unwrap();
+    assert!(first.refinement.is_some(), "m3 refines on open");
+    snapshot(&mut h, "panel_tray_m3");
+
+    // A stricter σ_safe rejects more candidates; the diff says which.
+    let before = h.state().edit.clone();
+    h.state_mut().edit.settings.sigma_min_safe = 0.3;
+    h.state_mut().apply(before);
+    settle(&mut h);
+    let second = h.state().trace.clone().unwrap();
+    let survivors =
+        |t: &physv2a::plan::Trace| t.candidates.iter().filter(|c| c.verdict.passed()).count();
+    assert!(
+        survivors(&second) < survivors(&first),
+        "{} vs {}",
+        survivors(&second),
+        survivors(&first)
+    );
+    let d = h.state().diff.clone().expect("a diff after a re-run");
+    assert!(!d.changed.is_empty());
+    assert!(
+        d.changed
+            .iter()
+            .all(|(_, _, after)| after.contains("singularity"))
+    );
+    h.state_mut().selected = d.changed.first().map(|c| c.0);
+    h.run_steps(3);
+    snapshot(&mut h, "panel_tray_strict_sigma");
+
+    // Undo restores the first result.
+    h.state_mut().undo();
+    settle(&mut h);
+    let third = h.state().trace.clone().unwrap();
+    assert_eq!(
+        serde_json::to_string(&third.without_timings()).unwrap(),
+        serde_json::to_string(&first.without_timings()).unwrap()
+    );
+
+    // The widgets keep values inside their ranges (κ_safe below 1 is clamped back to 1) ...
+    let before = h.state().edit.clone();
+    h.state_mut().edit.settings.kappa_safe = 0.5;
+    h.state_mut().apply(before);
+    settle(&mut h);
+    assert_eq!(h.state().edit.settings.kappa_safe, 1.0);
+    // ... and a setting outside its range from anywhere else is refused naming its key, with
+    // nothing run.
+    let generation_before = h.state().trace.clone().unwrap().without_timings();
+    h.state_mut().edit.settings.ik.limit_gain = 2.0;
+    h.state_mut().rerun();
+    h.run_steps(2);
+    let err = h.state().error.clone().expect("refused");
+    assert!(err.contains("ik.limit_gain"), "{err}");
+    assert!(!h.state().busy());
+    assert_eq!(
+        h.state().trace.clone().unwrap().without_timings(),
+        generation_before
+    );
+}
+
+#[test]
+fn mask_cells_edit_through_the_grid_and_the_help_opens() {
+    let mut h = harness(app(Method::M3));
+    settle(&mut h);
+    let m0 = h.state().edit.mask.clone().unwrap();
+    // Set every cell of the target-arrival phase to 1.0 (fixed): level 2 may not move it.
+    let before = h.state().edit.clone();
+    for axis in 0..6 {
+        h.state_mut().edit.set_cell(2, axis, 1.0);
+    }
+    h.state_mut().apply(before);
+    settle(&mut h);
+    let t = h.state().trace.clone().unwrap();
+    let r = t.refinement.as_ref().unwrap();
+    let split = &t.smask.as_ref().unwrap().split;
+    for f in &r.frames {
+        if split.phase_of(f.frame) == physv2a::smask::Phase::TargetArrival {
+            assert_eq!(f.delta_xi, [0.0; 6], "frame {}", f.frame);
+        }
+    }
+    let changed = h.state().edit.changed_cells.len();
+    let expected = (0..6).filter(|&a| m0.phases.to_rows()[2][a] != 1.0).count();
+    assert_eq!(changed, expected);
+    // Clicking the help button opens the overlay.
+    h.get_by_label("? Help (F1)").click();
+    h.run_steps(3);
+    assert!(h.state().help);
+    snapshot(&mut h, "panel_help");
+}
