@@ -32,18 +32,7 @@ pub fn log(m: &Mat6) -> Mat6 {
 /// AIRM distance `‖log(A^{-1/2} B A^{-1/2})‖_F` (Eq. 17). Symmetric, zero iff `A = B`, and
 /// invariant under `A, B → G A Gᵀ, G B Gᵀ` for invertible `G`.
 pub fn airm(a: &Mat6, b: &Mat6) -> f64 {
-    let ais = inv_sqrt(a);
-    let c = ais * b * ais;
-    let c = (c + c.transpose()) * 0.5;
-    let eig = SymmetricEigen::new(c);
-    eig.eigenvalues
-        .iter()
-        .map(|&l| {
-            let ll = l.max(f64::MIN_POSITIVE).ln();
-            ll * ll
-        })
-        .sum::<f64>()
-        .sqrt()
+    airm_with_inv_sqrt(&inv_sqrt(a), b)
 }
 
 /// AIRM distance `‖log(A^{-1/2} B A^{-1/2})‖_F` (Eq. 17) with `A^{-1/2}` precomputed (a fixed

@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use super::settings::Settings;
-use super::trace::{CandidateTrace, Features, StageId, StageResult, Verdict, pose_row};
+use super::trace::{CandidateTrace, StageId, StageResult, Verdict, pose_row};
 use crate::math::{Pose, Vec3};
 use crate::reach::Gmm;
 use crate::robot::{self, Data, IkOptions, Model, SeqOptions};
@@ -237,19 +237,7 @@ fn candidate_seed(settings: &Settings, id: usize) -> u64 {
 }
 
 fn wrapped_step(model: &Model, a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .zip(&model.joints)
-        .map(|((x, y), j)| {
-            let d = if j.wraps() {
-                crate::math::wrap_angle(y - x)
-            } else {
-                y - x
-            };
-            d * d
-        })
-        .sum::<f64>()
-        .sqrt()
+    robot::joint_step_sq(model, a, b).sqrt()
 }
 
 fn argmin(v: &[f64]) -> (usize, f64) {
@@ -631,25 +619,12 @@ pub fn evaluate(
     clock: &mut StageClock,
 ) -> CandidateTrace {
     let tcp = clock.time("fuse", || super::fuse::fuse(ctx.object, &grasp.pose));
-    let trace = CandidateTrace {
+    let trace = CandidateTrace::new(
         id,
-        confidence: grasp.confidence,
-        source_id: grasp.source_id.clone(),
-        tcp: tcp.iter().map(pose_row).collect(),
-        verdict: Verdict::Passed,
-        stages: Vec::new(),
-        failures: Vec::new(),
-        log_likelihood: Vec::new(),
-        joints: None,
-        ik_pos_err: Vec::new(),
-        ik_rot_err: Vec::new(),
-        sigma_min: Vec::new(),
-        kappa: Vec::new(),
-        limit_margin: Vec::new(),
-        features: Features::default(),
-        score: None,
-        score_terms: None,
-    };
+        grasp.confidence,
+        grasp.source_id.clone(),
+        tcp.iter().map(pose_row).collect(),
+    );
     let mut st = CandidateState {
         ctx,
         id,
@@ -710,23 +685,10 @@ pub fn revalidate(
         q0: joints.first().cloned(),
         steps: None,
         trace: CandidateTrace {
-            id,
-            confidence: 0.0,
-            source_id: None,
-            tcp: Vec::new(),
-            verdict: Verdict::Passed,
-            stages: Vec::new(),
-            failures: Vec::new(),
-            log_likelihood: Vec::new(),
             joints: Some(joints.to_vec()),
             ik_pos_err: pos_err.to_vec(),
             ik_rot_err: rot_err.to_vec(),
-            sigma_min: Vec::new(),
-            kappa: Vec::new(),
-            limit_margin: Vec::new(),
-            features: Features::default(),
-            score: None,
-            score_terms: None,
+            ..CandidateTrace::new(id, 0.0, None, Vec::new())
         },
     };
     let ik = &ctx.settings.ik;

@@ -326,7 +326,12 @@ impl Planner<'_> {
         let s = self.settings;
         let mask = match (mask, method) {
             (Some(m), _) => Some(m),
-            (None, Method::M3) => Some(crate::smask::suggest_heuristic(scene)?),
+            // A mask the planner derives itself carries no creation time: the trace stays a
+            // function of its inputs (same scene, settings and seed, same trace).
+            (None, Method::M3) => Some(crate::smask::MaskFile {
+                created: None,
+                ..crate::smask::suggest_heuristic(scene)?
+            }),
             (None, _) => None,
         };
         if let Some(m) = mask {

@@ -207,6 +207,31 @@ pub struct CandidateTrace {
     pub score_terms: Option<ScoreTerms>,
 }
 
+impl CandidateTrace {
+    /// A candidate before any stage ran.
+    pub fn new(id: usize, confidence: f64, source_id: Option<String>, tcp: Vec<[f64; 7]>) -> Self {
+        Self {
+            id,
+            confidence,
+            source_id,
+            tcp,
+            verdict: Verdict::Passed,
+            stages: Vec::new(),
+            failures: Vec::new(),
+            log_likelihood: Vec::new(),
+            joints: None,
+            ik_pos_err: Vec::new(),
+            ik_rot_err: Vec::new(),
+            sigma_min: Vec::new(),
+            kappa: Vec::new(),
+            limit_margin: Vec::new(),
+            features: Features::default(),
+            score: None,
+            score_terms: None,
+        }
+    }
+}
+
 /// Candidates remaining after a stage.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FunnelEntry {

@@ -2,10 +2,7 @@
 //! σ_min, κ and AIRM before and after, the applied Δξ per axis against its bound, the level that
 //! produced each frame, and a summary table.
 
-use rerun::{
-    Color, Ellipsoids3D, LineStrips3D, Quaternion, RecordingStream, Scalars, SeriesLines,
-    TextDocument, TimeColumn,
-};
+use rerun::{Color, LineStrips3D, RecordingStream, Scalars, SeriesLines, TextDocument, TimeColumn};
 
 use crate::plan::Trace;
 use crate::smask::AXES;
@@ -41,27 +38,12 @@ pub(crate) fn log_refinement(rec: &RecordingStream, t: &Trace) -> rerun::Recordi
             )]),
     )?;
     if r.ellipsoids_after.len() == n {
-        let s = super::ELLIPSOID_DISPLAY_SCALE;
-        rec.send_columns(
+        super::world::ellipsoid_columns(
+            rec,
             "world/after/ellipsoid",
             frames(),
-            Ellipsoids3D::from_centers_and_half_sizes(
-                r.ellipsoids_after.iter().map(|e| p3(&e.center)),
-                r.ellipsoids_after.iter().map(|e| {
-                    [
-                        (e.half_axes[0] * s) as f32,
-                        (e.half_axes[1] * s) as f32,
-                        (e.half_axes[2] * s) as f32,
-                    ]
-                }),
-            )
-            .with_quaternions(
-                r.ellipsoids_after
-                    .iter()
-                    .map(|e| Quaternion::from_xyzw(e.quaternion_xyzw.map(|v| v as f32))),
-            )
-            .with_colors(vec![Color::from_unmultiplied_rgba(255, 150, 40, 110); n])
-            .columns_of_unit_batches()?,
+            &r.ellipsoids_after,
+            Color::from_unmultiplied_rgba(255, 150, 40, 110),
         )?;
     }
     let series =

@@ -194,26 +194,12 @@ pub(crate) fn log_world(
             let label = format!(
                 "translational manipulability ellipsoid (half-axes = singular values of J_v in m/rad × {s})"
             );
-            rec.send_columns(
+            ellipsoid_columns(
+                rec,
                 "world/selected/ellipsoid",
                 [frames.clone(), secs.clone()],
-                Ellipsoids3D::from_centers_and_half_sizes(
-                    t.selected_ellipsoids.iter().map(|e| p3(&e.center)),
-                    t.selected_ellipsoids.iter().map(|e| {
-                        [
-                            (e.half_axes[0] * s) as f32,
-                            (e.half_axes[1] * s) as f32,
-                            (e.half_axes[2] * s) as f32,
-                        ]
-                    }),
-                )
-                .with_quaternions(
-                    t.selected_ellipsoids
-                        .iter()
-                        .map(|e| Quaternion::from_xyzw(e.quaternion_xyzw.map(|v| v as f32))),
-                )
-                .with_colors(vec![Color::from_unmultiplied_rgba(90, 170, 255, 110); n])
-                .columns_of_unit_batches()?,
+                &t.selected_ellipsoids,
+                Color::from_unmultiplied_rgba(90, 170, 255, 110),
             )?;
             // The label (with the display scale) is static: shown on hover, not drawn per frame.
             rec.log_static(
@@ -229,6 +215,34 @@ pub(crate) fn log_world(
         }
     }
     Ok(())
+}
+
+/// Ellipsoids per frame at `path` (half-axes × the display scale), one colour.
+pub(crate) fn ellipsoid_columns(
+    rec: &RecordingStream,
+    path: &str,
+    times: [TimeColumn; 2],
+    ellipsoids: &[crate::plan::trace::Ellipsoid],
+    color: Color,
+) -> rerun::RecordingStreamResult<()> {
+    let s = super::ELLIPSOID_DISPLAY_SCALE;
+    rec.send_columns(
+        path,
+        times,
+        Ellipsoids3D::from_centers_and_half_sizes(
+            ellipsoids.iter().map(|e| p3(&e.center)),
+            ellipsoids
+                .iter()
+                .map(|e| e.half_axes.map(|h| (h * s) as f32)),
+        )
+        .with_quaternions(
+            ellipsoids
+                .iter()
+                .map(|e| Quaternion::from_xyzw(e.quaternion_xyzw.map(|v| v as f32))),
+        )
+        .with_colors(vec![color; ellipsoids.len()])
+        .columns_of_unit_batches()?,
+    )
 }
 
 /// The robot: the URDF via Rerun's importer (static), then one `Transform3D` per chain joint and

@@ -81,3 +81,20 @@ pub fn joint_limit_margin(model: &Model, q: &[f64], eps: f64) -> f64 {
     }
     m
 }
+
+/// Squared joint-space distance `‖b − a‖²` with revolute joints without limits wrapped to
+/// `[-π, π)` (the continuity stage's norm, squared).
+pub fn joint_step_sq(model: &Model, a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .zip(&model.joints)
+        .map(|((x, y), j)| {
+            let d = if j.wraps() {
+                crate::math::wrap_angle(y - x)
+            } else {
+                y - x
+            };
+            d * d
+        })
+        .sum()
+}

@@ -22,7 +22,7 @@ pub use home::{AUTO_HOME_SAMPLES, AUTO_HOME_SIGMA, AUTO_HOME_SPREAD, auto_home};
 pub use ik::{IkOptions, IkReport, IkSolution, LIMIT_ZONE, solve, solve_into};
 pub use kinematics::{fk, fk_all_links, jacobian};
 pub use metrics::{
-    Conditioning, L0_DEFAULT, conditioning, joint_limit_margin, scaled_jacobian_gram,
+    Conditioning, L0_DEFAULT, conditioning, joint_limit_margin, joint_step_sq, scaled_jacobian_gram,
 };
 pub use model::{ChainLink, Joint, JointKind, Model};
 pub use sequential::{SEQUENTIAL_MAX_ITERS, SeqOptions, SeqResult, WaypointStatus, solve_sequence};

@@ -204,10 +204,19 @@ fn m3_is_identical_on_one_and_two_threads() {
             .install(|| plan_mask(&sc, &s, Method::M3, None))
             .without_timings()
     };
-    assert_eq!(
-        serde_json::to_string(&run(1)).unwrap(),
-        serde_json::to_string(&run(2)).unwrap()
+    let (a, b) = (
+        serde_json::to_string_pretty(&run(1)).unwrap(),
+        serde_json::to_string_pretty(&run(2)).unwrap(),
     );
+    if a != b {
+        let dir = std::env::temp_dir();
+        std::fs::write(dir.join("physv2a-m3-1thread.json"), &a).unwrap();
+        std::fs::write(dir.join("physv2a-m3-2threads.json"), &b).unwrap();
+        panic!(
+            "the M3 trace differs between 1 and 2 threads (both written to {})",
+            dir.display()
+        );
+    }
 }
 
 #[test]
@@ -229,4 +238,56 @@ fn unrefined_methods_report_metrics_with_no_adjustment() {
         r.after.min_sigma_min >= r.before.min_sigma_min - 1e-12
             || r.objective_after.total < r.objective_before.total
     );
+}
+
+#[test]
+fn a_candidate_does_not_depend_on_what_its_worker_evaluated_before() {
+    // Rayon hands candidates to workers in a timing-dependent order; each worker reuses one
+    // `Data`. A result must not depend on that scratch's history.
+    use physv2a::plan::gate::{self, GateContext, StageClock};
+    for name in ["bowl", "tray"] {
+        let sc = shipped(name);
+        for all in [false, true] {
+            let s = Settings {
+                all_stages: all,
+                ..Settings::default()
+            };
+            let model = sc.robot_model(std::path::Path::new("."), "test").unwrap();
+            let (file, gmm) = plan::load_qgmm(&model, &s).unwrap();
+            let ctx = GateContext {
+                model: &model,
+                gmm: &gmm,
+                tau: file.threshold,
+                settings: &s,
+                shell: plan::Shell::sample(&model, s.workspace.reach_samples, s.seed),
+                table_z: sc.file.table_z,
+                times: &sc.times,
+                object: &sc.object,
+                home: s.ik.home.resolve(&model, "test").unwrap(),
+            };
+            let fresh: Vec<_> = sc
+                .grasps
+                .iter()
+                .enumerate()
+                .map(|(i, g)| {
+                    gate::evaluate(
+                        &ctx,
+                        &mut Data::new(&model),
+                        i,
+                        g,
+                        all,
+                        &mut StageClock::default(),
+                    )
+                })
+                .collect();
+            let mut shared = Data::new(&model);
+            for (i, g) in sc.grasps.iter().enumerate().rev() {
+                let c = gate::evaluate(&ctx, &mut shared, i, g, all, &mut StageClock::default());
+                assert_eq!(
+                    c, fresh[i],
+                    "{name}: candidate #{i} depends on the scratch's history"
+                );
+            }
+        }
+    }
 }

@@ -14,7 +14,7 @@
 
 use super::objective::{self, FrameEval, Target};
 use super::{RefineInput, perturb};
-use crate::math::{Mat6, Pose, Vec6};
+use crate::math::{Pose, Vec6};
 use crate::plan::gate::{self, GateContext};
 use crate::robot::{self, Data};
 
@@ -44,16 +44,7 @@ fn gradient(
     let s = ctx.settings;
     let model = ctx.model;
     robot::jacobian(model, data, q);
-    let mut a = Mat6::zeros();
-    for c in &data.jac {
-        for r in 0..6 {
-            for k in 0..6 {
-                a[(r, k)] += c[r] * c[k];
-            }
-        }
-    }
-    a += Mat6::identity() * 1e-9;
-    let Some(chol) = a.cholesky() else {
+    let Some(chol) = super::nullspace::jjt_cholesky(data, 1e-9) else {
         return [0.0; 6];
     };
     let cols: Vec<[f64; 6]> = data.jac.clone();

@@ -5,6 +5,23 @@
 use crate::math::{Mat6, Pose, Vec6};
 use crate::robot::{self, Data, IkOptions, Model};
 
+/// The Cholesky factor of `J Jᵀ + λI` (unscaled Jacobian in `data`), for `J⁺ = Jᵀ (J Jᵀ)⁻¹`.
+pub(crate) fn jjt_cholesky(
+    data: &Data,
+    lambda: f64,
+) -> Option<nalgebra::Cholesky<f64, nalgebra::Const<6>>> {
+    let mut a = Mat6::zeros();
+    for c in &data.jac {
+        for r in 0..6 {
+            for k in 0..6 {
+                a[(r, k)] += c[r] * c[k];
+            }
+        }
+    }
+    a += Mat6::identity() * lambda;
+    a.cholesky()
+}
+
 /// A unit joint-space direction in the null space of the Jacobian at the configuration whose
 /// Jacobian `data` holds: `v − J⁺ J v` for `v = prev` (keeping the walk's orientation), or for
 /// the joint axis whose projection is largest. `None` when the arm has no redundancy there
@@ -14,16 +31,7 @@ pub fn null_direction(data: &Data, prev: Option<&[f64]>, out: &mut [f64]) -> Opt
     if n <= 6 {
         return None;
     }
-    let mut a = Mat6::zeros();
-    for c in &data.jac {
-        for r in 0..6 {
-            for k in 0..6 {
-                a[(r, k)] += c[r] * c[k];
-            }
-        }
-    }
-    a += Mat6::identity() * 1e-12;
-    let chol = a.cholesky()?;
+    let chol = jjt_cholesky(data, 1e-12)?;
     let project = |v: &dyn Fn(usize) -> f64, out: &mut [f64]| {
         let mut jv = Vec6::zeros();
         for (i, c) in data.jac.iter().enumerate() {

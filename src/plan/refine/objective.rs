@@ -182,18 +182,7 @@ pub fn unary(w: &ObjectiveWeights, e: &FrameEval, target: &Target, eps: f64) -> 
 
 /// Φ_smooth between consecutive configurations (revolute joints without limits wrap).
 pub fn step_sq(model: &Model, a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .zip(&model.joints)
-        .map(|((x, y), j)| {
-            let d = if j.wraps() {
-                crate::math::wrap_angle(y - x)
-            } else {
-                y - x
-            };
-            d * d
-        })
-        .sum()
+    robot::joint_step_sq(model, a, b)
 }
 
 /// The pairwise term, weighted.
