@@ -21,6 +21,10 @@ pub(crate) struct GuiArgs {
     /// Name of the session "Save session" writes (`sessions/<name>.session.json`).
     #[arg(long, default_value = "panel")]
     session_name: String,
+    /// Serve every re-run live to a Rerun viewer on this port (`rerun --connect
+    /// rerun+http://127.0.0.1:PORT/proxy`); 0 turns the link off.
+    #[arg(long, default_value_t = 9877)]
+    serve_port: u16,
 }
 
 pub(crate) fn run(a: &GuiArgs) -> Result<()> {
@@ -67,6 +71,7 @@ pub(crate) fn run(a: &GuiArgs) -> Result<()> {
         }
     };
     let ws = physv2a::ui::workspace(scene, &base, &src, &settings)?;
-    physv2a::ui::run(ws, settings, method, mask, a.session_name.clone())?;
+    let port = (a.serve_port != 0).then_some(a.serve_port);
+    physv2a::ui::run(ws, settings, method, mask, a.session_name.clone(), port)?;
     Ok(())
 }

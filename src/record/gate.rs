@@ -228,7 +228,11 @@ fn log_singularity_map(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStre
     Ok(())
 }
 
-pub(crate) fn log_gate(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStreamResult<()> {
+pub(crate) fn log_gate(
+    rec: &RecordingStream,
+    t: &Trace,
+    step: i64,
+) -> rerun::RecordingStreamResult<()> {
     // Funnel.
     let values: Vec<f64> = t.funnel.iter().map(|f| f.remaining as f64).collect();
     rec.log_static(
@@ -310,7 +314,7 @@ pub(crate) fn log_gate(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStre
     for (k, v) in &t.timings_ms {
         rec.send_columns(
             format!("gate/timings/{k}"),
-            [TimeColumn::new_sequence("rerun", [0])],
+            [TimeColumn::new_sequence("rerun", [step])],
             Scalars::new([*v]).columns_of_unit_batches()?,
         )?;
     }

@@ -22,6 +22,7 @@
 //! | `/gate/timings/<stage>` | Scalars on `rerun` | stage timings (ms) |
 //! | `/singularity_map/…` | Points2D, LineStrips2D | worst σ_min(J_s) vs log10 κ per candidate |
 //! | `/selected/series/…` | Scalars on `frame` | σ_min, log10 κ, joint-limit margin, joint angles |
+//! | `/panel/runs` | TextLog on `rerun` | one line per re-run from the panel |
 //! | `/diagnosis` | TextDocument | the whole-scene diagnosis, when it fired |
 //! | `/smask/table` | TextDocument | the S-Mask 3 × 6 table: validated, proposed, projected, rules fired, notes |
 //! | `/smask/phases` | TextLog on `frame` | the start of each phase |
@@ -66,8 +67,41 @@ pub fn record(
     trace: &Trace,
     robot: Option<&RobotSpec>,
 ) -> Result<()> {
+    record_step(rec, trace, robot, 0)
+}
+
+/// [`record`] as re-run number `step` of the panel: the per-run series (stage timings, the
+/// run log) land at `step` on the `rerun` timeline; the rest replaces the previous run's.
+pub fn record_step(
+    rec: &rerun::RecordingStream,
+    trace: &Trace,
+    robot: Option<&RobotSpec>,
+    step: i64,
+) -> Result<()> {
+    if step > 0 {
+        let sel = trace
+            .selected
+            .map_or("no selection".to_owned(), |i| format!("selected #{i}"));
+        let funnel: Vec<String> = trace
+            .funnel
+            .iter()
+            .map(|f| format!("{} {}", f.stage, f.remaining))
+            .collect();
+        rec.send_columns(
+            "panel/runs",
+            [rerun::TimeColumn::new_sequence("rerun", [step])],
+            rerun::TextLog::new(format!(
+                "run {step}: method {} · {sel} · {}",
+                trace.method.as_str(),
+                funnel.join(" → ")
+            ))
+            .columns_of_unit_batches()
+            .map_err(rr_err)?,
+        )
+        .map_err(rr_err)?;
+    }
     world::log_world(rec, trace, robot).map_err(rr_err)?;
-    gate::log_gate(rec, trace).map_err(rr_err)?;
+    gate::log_gate(rec, trace, step).map_err(rr_err)?;
     smask::log_smask(rec, trace).map_err(rr_err)?;
     refine::log_refinement(rec, trace).map_err(rr_err)?;
     Ok(())

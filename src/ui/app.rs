@@ -89,6 +89,11 @@ pub struct PanelApp {
     pub saved: Option<String>,
     /// The edit state before a drag began (a whole drag is one undo step).
     pending_before: Option<EditState>,
+    /// The live Rerun link (each re-run is a step on the `rerun` timeline).
+    #[cfg(feature = "rerun")]
+    pub live: Option<super::live::LiveLink>,
+    /// The live link's last message (errors, or how to open a viewer).
+    pub live_status: Option<String>,
 }
 
 const GREEN: Color32 = Color32::from_rgb(60, 190, 90);
@@ -129,6 +134,9 @@ impl PanelApp {
             session_name,
             saved: None,
             pending_before: None,
+            #[cfg(feature = "rerun")]
+            live: None,
+            live_status: None,
         };
         app.rerun();
         app
@@ -181,6 +189,12 @@ impl PanelApp {
             self.last_millis = Some(done.millis);
             match done.result {
                 Ok(t) => {
+                    #[cfg(feature = "rerun")]
+                    if let Some(link) = &mut self.live
+                        && let Err(e) = link.log(&t, done.generation as i64)
+                    {
+                        self.live_status = Some(format!("live link: {e}"));
+                    }
                     self.diff = self.trace.as_ref().map(|old| edit::diff(old, &t));
                     if self.selected.is_none_or(|i| i >= t.candidates.len()) {
                         self.selected = t.selected.or(t.candidates.first().map(|c| c.id));
@@ -344,6 +358,15 @@ impl PanelApp {
             if ui.button("? Help (F1)").clicked() {
                 self.help = !self.help;
             }
+            #[cfg(feature = "rerun")]
+            if let Some(link) = &self.live
+                && ui
+                    .button("Open in Rerun")
+                    .on_hover_text(link.command())
+                    .clicked()
+            {
+                self.live_status = Some(link.open_viewer());
+            }
             ui.separator();
             if self.busy() {
                 ui.spinner();
@@ -361,6 +384,9 @@ impl PanelApp {
         });
         if let Some(e) = &self.error {
             ui.colored_label(RED, format!("⚠ {e}"));
+        }
+        if let Some(m) = &self.live_status {
+            ui.label(m.as_str());
         }
     }
 

@@ -6,6 +6,8 @@
 
 pub mod app;
 pub mod edit;
+#[cfg(feature = "rerun")]
+pub mod live;
 pub mod worker;
 
 use std::sync::Arc;
@@ -48,6 +50,7 @@ pub fn run(
     method: Method,
     mask: Option<MaskFile>,
     session_name: String,
+    live_port: Option<u16>,
 ) -> Result<()> {
     let edit = EditState {
         settings,
@@ -56,7 +59,14 @@ pub fn run(
         changed_cells: Vec::new(),
     };
     let title = format!("physv2a — {}", ws.scene.id);
-    let app = PanelApp::new(Arc::new(ws), edit, session_name);
+    #[allow(unused_mut)]
+    let mut app = PanelApp::new(Arc::new(ws), edit, session_name);
+    #[cfg(feature = "rerun")]
+    if let Some(port) = live_port {
+        app.live = Some(live::LiveLink::new(port, format!("physv2a-panel-{port}")));
+    }
+    #[cfg(not(feature = "rerun"))]
+    let _ = live_port;
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title(title)

@@ -159,3 +159,40 @@ fn mask_cells_edit_through_the_grid_and_the_help_opens() {
     assert!(h.state().help);
     snapshot(&mut h, "panel_help");
 }
+
+#[cfg(feature = "rerun")]
+#[test]
+fn each_rerun_is_served_live_to_a_viewer() {
+    // A free port, then the panel's link on it.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let mut a = app(Method::M2);
+    a.live = Some(physv2a::ui::live::LiveLink::new(
+        port,
+        "gui-live-test".into(),
+    ));
+    let mut h = harness(a);
+    settle(&mut h);
+    assert!(
+        h.state().live_status.is_none(),
+        "{:?}",
+        h.state().live_status
+    );
+    // The gRPC endpoint answers once the first run has been logged.
+    assert!(std::net::TcpStream::connect(("127.0.0.1", port)).is_ok());
+    h.state_mut().rerun();
+    settle(&mut h);
+    assert!(
+        h.state().live_status.is_none(),
+        "{:?}",
+        h.state().live_status
+    );
+    let link = h.state().live.as_ref().unwrap();
+    assert_eq!(
+        link.command(),
+        format!("rerun --connect rerun+http://127.0.0.1:{port}/proxy")
+    );
+}

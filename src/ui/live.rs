@@ -1,0 +1,82 @@
+//! The panel's live Rerun link: one recording stream served over gRPC, to which each re-run is
+//! logged through the existing recorder as a new step on the `rerun` timeline, so a stock viewer
+//! (`rerun --connect …`) follows the panel.
+
+use std::path::PathBuf;
+
+use crate::plan::Trace;
+use crate::robot::Robot;
+
+/// A served recording stream.
+#[derive(Debug)]
+pub struct LiveLink {
+    rec: Option<rerun::RecordingStream>,
+    port: u16,
+    recording_id: String,
+}
+
+impl LiveLink {
+    /// A link that serves on `127.0.0.1:port` once the first trace arrives.
+    pub fn new(port: u16, recording_id: String) -> Self {
+        Self {
+            rec: None,
+            port,
+            recording_id,
+        }
+    }
+
+    /// The URL a viewer connects to.
+    pub fn url(&self) -> String {
+        format!("rerun+http://127.0.0.1:{}/proxy", self.port)
+    }
+
+    /// The command that opens a viewer on the link.
+    pub fn command(&self) -> String {
+        format!("rerun --connect {}", self.url())
+    }
+
+    /// Logs `trace` as re-run `step` (starting the server with the first one).
+    pub fn log(&mut self, trace: &Trace, step: i64) -> crate::Result<()> {
+        let err =
+            |e: &dyn std::fmt::Display| crate::Error::invalid("rerun", "live link", e.to_string());
+        if self.rec.is_none() {
+            let sink = rerun::grpc_server::GrpcServerSink::new(
+                "127.0.0.1",
+                self.port,
+                rerun::ServerOptions::default(),
+            )
+            .map_err(|e| err(&e))?;
+            let rec = crate::record::builder(trace, &self.recording_id)
+                .set_sinks((sink,))
+                .map_err(|e| err(&e))?;
+            rec.set_log_time_enabled(false);
+            self.rec = Some(rec);
+        }
+        let Some(rec) = &self.rec else {
+            return Ok(());
+        };
+        let spec = Robot::resolve(&trace.robot.origin).ok();
+        crate::record::record_step(rec, trace, spec.as_ref(), step)?;
+        rec.flush_with_timeout(std::time::Duration::from_millis(500))
+            .map_err(|e| err(&e))
+    }
+
+    /// Starts `rerun --connect` when `rerun` is on PATH; otherwise says what to run.
+    pub fn open_viewer(&self) -> String {
+        let found = std::env::var_os("PATH").and_then(|p| {
+            std::env::split_paths(&p)
+                .map(|d| d.join("rerun"))
+                .find(|p: &PathBuf| p.is_file())
+        });
+        match found {
+            Some(exe) => match std::process::Command::new(exe)
+                .args(["--connect", &self.url()])
+                .spawn()
+            {
+                Ok(_) => format!("started `{}`", self.command()),
+                Err(e) => format!("could not start rerun ({e}); run `{}`", self.command()),
+            },
+            None => format!("no `rerun` on PATH: run `{}`", self.command()),
+        }
+    }
+}
