@@ -25,9 +25,21 @@ pub(crate) struct GuiArgs {
     /// rerun+http://127.0.0.1:PORT/proxy`); 0 turns the link off.
     #[arg(long, default_value_t = 9877)]
     serve_port: u16,
+    /// Annotator mode: label the S-Masks of the scene files in DIR (saved as
+    /// `DIR/masks/<scene id>.<annotator>.json`).
+    #[arg(long, value_name = "DIR", requires = "annotator")]
+    annotate: Option<PathBuf>,
+    /// The annotator's name (annotator mode).
+    #[arg(long)]
+    annotator: Option<String>,
 }
 
 pub(crate) fn run(a: &GuiArgs) -> Result<()> {
+    if let Some(dir) = &a.annotate {
+        let name = a.annotator.as_deref().unwrap_or_default();
+        physv2a::ui::annotate::run(dir, name)?;
+        return Ok(());
+    }
     let (scene, src, base, settings, method, mask) = match &a.input {
         None => {
             let scene = Scene::parse(super::session_cmd::DEMO_SCENE, "assets/scenes/demo.json")

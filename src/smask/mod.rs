@@ -37,7 +37,8 @@ pub fn analyse(scene: &Scene) -> Analysis {
     Analysis { split, stats }
 }
 
-fn now_rfc3339() -> String {
+/// The current time (RFC 3339, UTC), for `created` fields.
+pub fn now_rfc3339() -> String {
     jiff::Timestamp::now()
         .round(jiff::Unit::Second)
         .map_or_else(|_| String::new(), |t| t.to_string())

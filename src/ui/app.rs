@@ -52,6 +52,8 @@ pub enum PlotKind {
     Margin,
     /// Applied Δξ on one axis against its bound.
     DeltaXi(usize),
+    /// The singularity map: every candidate's worst σ_min against its worst κ (log-log).
+    Map,
 }
 
 /// The panel.
@@ -108,6 +110,7 @@ fn plot_name(p: PlotKind) -> String {
         PlotKind::Airm => "AIRM to target".into(),
         PlotKind::Margin => "joint-limit margin".into(),
         PlotKind::DeltaXi(k) => format!("Δ{} vs bound", AXES[k]),
+        PlotKind::Map => "singularity map".into(),
     }
 }
 
@@ -837,6 +840,7 @@ impl PanelApp {
                 PlotKind::Kappa,
                 PlotKind::Airm,
                 PlotKind::Margin,
+                PlotKind::Map,
             ] {
                 ui.selectable_value(&mut self.plot, p, plot_name(p));
             }
@@ -860,10 +864,19 @@ impl PanelApp {
             }
         };
         let plot = self.plot;
+        let legend = if plot == PlotKind::Map {
+            Legend::default().position(egui_plot::Corner::LeftBottom)
+        } else {
+            Legend::default()
+        };
         Plot::new("per_frame")
             .height(ui.available_height().max(120.0))
-            .legend(Legend::default())
-            .x_axis_label("frame")
+            .legend(legend)
+            .x_axis_label(if plot == PlotKind::Map {
+                "log10 worst σ_min(J_s)   (y: log10 worst κ)"
+            } else {
+                "frame"
+            })
             .show(ui, |pu| {
                 match plot {
                     PlotKind::Sigma => {
@@ -914,6 +927,7 @@ impl PanelApp {
                         );
                         pu.hline(HLine::new("ε_limit", s.joint_limit_margin).color(RED));
                     }
+                    PlotKind::Map => {}
                     PlotKind::DeltaXi(k) => {
                         if let Some(r) = refined {
                             let scale = if k < 3 {
@@ -932,6 +946,47 @@ impl PanelApp {
                             pu.line(Line::new("−bound", PlotPoints::from(series(&nb))).color(RED));
                         }
                     }
+                }
+                if plot == PlotKind::Map {
+                    let l10 = |v: f64| v.max(1e-6).log10();
+                    let mut passed = Vec::new();
+                    let mut rejected = Vec::new();
+                    for x in &t.candidates {
+                        if let (Some(sg), Some(k)) =
+                            (x.features.worst_sigma_min, x.features.worst_kappa)
+                        {
+                            let p = [l10(sg), lk(k)];
+                            if x.verdict.passed() {
+                                passed.push(p);
+                            } else {
+                                rejected.push(p);
+                            }
+                        }
+                    }
+                    pu.points(Points::new("passed", passed).radius(3.0).color(GREEN));
+                    pu.points(Points::new("rejected", rejected).radius(3.0).color(RED));
+                    if let (Some(sg), Some(k)) =
+                        (c.features.worst_sigma_min, c.features.worst_kappa)
+                    {
+                        pu.points(
+                            Points::new(format!("#{} (table row)", c.id), vec![[l10(sg), lk(k)]])
+                                .radius(7.0)
+                                .color(Color32::WHITE),
+                        );
+                    }
+                    if let Some(r) = refined {
+                        pu.points(
+                            Points::new(
+                                "refined",
+                                vec![[l10(r.after.min_sigma_min), lk(r.after.max_kappa)]],
+                            )
+                            .radius(6.0)
+                            .color(ORANGE),
+                        );
+                    }
+                    pu.vline(egui_plot::VLine::new("σ_safe", l10(s.sigma_min_safe)).color(RED));
+                    pu.hline(HLine::new("κ_safe", s.kappa_safe.log10()).color(RED));
+                    return;
                 }
                 // The selected candidate's failing frame.
                 if let Some(f) = c.failures.first().and_then(|f| f.frame) {

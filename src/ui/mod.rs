@@ -4,6 +4,7 @@
 //! the S-Mask cells; edits re-run the gate and the refinement on a worker thread
 //! ([`worker`]), with undo/redo ([`edit`]).
 
+pub mod annotate;
 pub mod app;
 pub mod edit;
 #[cfg(feature = "rerun")]

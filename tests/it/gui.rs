@@ -99,6 +99,9 @@ fn the_panel_plans_edits_rerun_undo_and_renders() {
     h.state_mut().selected = d.changed.first().map(|c| c.0);
     h.run_steps(3);
     snapshot(&mut h, "panel_tray_strict_sigma");
+    h.state_mut().plot = physv2a::ui::app::PlotKind::Map;
+    h.run_steps(3);
+    snapshot(&mut h, "panel_singularity_map");
 
     // Undo restores the first result.
     h.state_mut().undo();
@@ -194,5 +197,99 @@ fn each_rerun_is_served_live_to_a_viewer() {
     assert_eq!(
         link.command(),
         format!("rerun --connect rerun+http://127.0.0.1:{port}/proxy")
+    );
+}
+
+#[test]
+fn the_annotator_labels_by_keyboard_saves_and_compares() {
+    use physv2a::ui::annotate::{Annotator, mask_path};
+    let dir = std::env::temp_dir().join(format!("physv2a-annotate-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for n in ["bowl", "peg"] {
+        std::fs::copy(
+            asset(&format!("scenes/{n}.json")),
+            dir.join(format!("{n}.json")),
+        )
+        .unwrap();
+    }
+    // Another annotator's file for the first scene.
+    let mut other = Annotator::open(&dir, "bob").unwrap();
+    for p in 0..3 {
+        for a in 0..6 {
+            other.cursor = (p, a);
+            other.label(2);
+        }
+    }
+    other.save().unwrap();
+    let a = Annotator::open(&dir, "alice").unwrap();
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1300.0, 900.0))
+        .with_pixels_per_point(1.0)
+        .build_ui_state(|ui, a: &mut Annotator| a.show(ui), a);
+    h.run_steps(2);
+    assert!(!h.state().complete());
+    assert!(
+        h.state().agreement().is_none(),
+        "no comparison before every cell is labelled"
+    );
+    // Keyboard: digit 4 (0.8) on every cell, moving right and down with the arrows.
+    for p in 0..3 {
+        for ax in 0..6 {
+            h.key_press(egui::Key::Num4);
+            h.run_steps(1);
+            if ax < 5 {
+                h.key_press(egui::Key::ArrowRight);
+                h.run_steps(1);
+            }
+        }
+        if p < 2 {
+            for _ in 0..5 {
+                h.key_press(egui::Key::ArrowLeft);
+                h.run_steps(1);
+            }
+            h.key_press(egui::Key::ArrowDown);
+            h.run_steps(1);
+        }
+    }
+    assert!(h.state().complete(), "{:?}", h.state().labels);
+    assert!(h.state().labels.iter().flatten().all(|v| *v == Some(0.8)));
+    h.get_by_label("Save (Ctrl+S)").click();
+    h.run_steps(2);
+    let id = h.state().current().scene.id.clone();
+    let saved = physv2a::smask::MaskFile::load(&mask_path(&dir, &id, "alice")).unwrap();
+    assert_eq!(saved.annotator.as_deref(), Some("alice"));
+    assert_eq!(saved.provider, physv2a::smask::Provider::Annotator);
+    assert!(saved.phases.to_rows().iter().flatten().all(|v| *v == 0.8));
+    let rep = h.state().agreement().expect("agreement once labelled");
+    assert_eq!(
+        rep.pooled.exact_agreement,
+        Some(0.0),
+        "alice 0.8 everywhere vs bob 0.5 everywhere"
+    );
+    assert!(rep.pooled.provider_vs_consensus.is_some());
+    // The status line holds this run's temporary path: keep it out of the image.
+    h.state_mut().status = None;
+    h.run_steps(2);
+    snapshot_annotator(&mut h);
+    // The next scene starts unlabelled; going back loads the saved labels.
+    h.key_press(egui::Key::PageDown);
+    h.run_steps(1);
+    assert_eq!(h.state().index, 1);
+    assert!(!h.state().complete());
+    h.key_press(egui::Key::PageUp);
+    h.run_steps(1);
+    assert!(h.state().complete());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn snapshot_annotator(h: &mut Harness<'_, physv2a::ui::annotate::Annotator>) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("screenshots_offscreen");
+    h.snapshot_options(
+        "annotator",
+        &egui_kittest::SnapshotOptions::new()
+            .output_path(dir)
+            .threshold(2.0)
+            .max_failed_pixels(2000),
     );
 }
