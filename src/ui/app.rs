@@ -155,7 +155,7 @@ impl PanelApp {
         self.worker.request(
             self.edit.settings.clone(),
             self.edit.method,
-            self.edit.mask_for_run(),
+            self.edit.mask.clone(),
         );
     }
 

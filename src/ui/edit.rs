@@ -20,11 +20,6 @@ pub struct EditState {
 }
 
 impl EditState {
-    /// The mask to run with: the loaded one with the user's cells.
-    pub fn mask_for_run(&self) -> Option<MaskFile> {
-        self.mask.clone()
-    }
-
     /// Sets a mask cell (recording that the user changed it, and the previous value in the
     /// cell's note).
     pub fn set_cell(&mut self, phase: usize, axis: usize, level: f64) {

@@ -234,10 +234,9 @@ fn unrefined_methods_report_metrics_with_no_adjustment() {
         r.before.min_sigma_min, m.min_sigma_min,
         "M3 refines M2's selection"
     );
-    assert!(
-        r.after.min_sigma_min >= r.before.min_sigma_min - 1e-12
-            || r.objective_after.total < r.objective_before.total
-    );
+    // The unrefined statistics are M2's, exactly: the same trajectory and the same
+    // target-profile rule (this used to be an assertion that could not fail).
+    assert_eq!(r.before, m);
 }
 
 #[test]

@@ -108,6 +108,7 @@ pub fn walk(
     let mut trial = vec![0.0; n];
     let mut dir = vec![0.0; n];
     let mut next = vec![0.0; n];
+    let mut prev = vec![0.0; n];
     for sign in [1.0, -1.0] {
         cur.copy_from_slice(q);
         dir.iter_mut().zip(&dir0).for_each(|(d, d0)| *d = sign * d0);
@@ -123,9 +124,9 @@ pub fn walk(
             if !visit(&next, data) {
                 break;
             }
-            // `data` holds the Jacobian at `next` (visit must leave it so or recompute).
+            // `visit` may have used `data`: the Jacobian at `next` again for the next direction.
             robot::jacobian(model, data, &next);
-            let prev = dir.clone();
+            prev.copy_from_slice(&dir);
             if null_direction(data, Some(&prev), &mut dir).is_none() {
                 break;
             }
