@@ -103,6 +103,33 @@ fn bench_robot(c: &mut Criterion, name: &str) {
             black_box(data.jacobian_column(0)[0]);
         });
     });
+    // σ_min / κ of the scaled Jacobian (the singularity stage's per-waypoint cost) and the
+    // eigenvalue call inside it, ours against nalgebra's on the same Gram matrices.
+    g.bench_function("conditioning (incl. jacobian)", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            robot::jacobian(&model, &mut data, black_box(&flat[i * n..i * n + n]));
+            black_box(robot::conditioning(&data, robot::L0_DEFAULT).sigma_min);
+        });
+    });
+    let grams: Vec<_> = (0..1024)
+        .map(|k| {
+            robot::jacobian(&model, &mut data, &flat[k * n..k * n + n]);
+            robot::scaled_jacobian_gram(&data, robot::L0_DEFAULT)
+        })
+        .collect();
+    g.bench_function("sym6 eigenvalues of J_s J_s^T", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            black_box(physv2a::math::sym6::eigenvalues_of(black_box(&grams[i])));
+        });
+    });
+    g.bench_function("nalgebra symmetric_eigenvalues of J_s J_s^T", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            black_box(black_box(&grams[i]).symmetric_eigenvalues());
+        });
+    });
     // IK iterations: 10 damped steps (each FK + Jacobian + residual + 6×6 solve + limit
     // projection, plus the final check); the per-iteration figure is the time divided by 10.
     let one_iter = IkOptions {

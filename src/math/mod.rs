@@ -6,12 +6,14 @@
 //!   left-multiplied waypoint update (Eq. 14, `eq:se3_base_update`).
 //! - [`quat`]: quaternion canonicalisation to one hemisphere (the double-cover rule).
 //! - [`spd`]: SPD square root, inverse square root, log and the AIRM distance (Eq. 17, `eq:airm`).
+//! - [`sym6`]: eigenvalues of a symmetric 6 × 6 matrix (no eigenvectors, no allocation).
 
 pub mod pose;
 pub mod quat;
 pub mod se3;
 pub mod so3;
 pub mod spd;
+pub mod sym6;
 #[allow(clippy::excessive_precision)]
 mod trig;
 

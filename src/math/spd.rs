@@ -40,8 +40,11 @@ pub fn airm(a: &Mat6, b: &Mat6) -> f64 {
 pub fn airm_with_inv_sqrt(a_inv_sqrt: &Mat6, b: &Mat6) -> f64 {
     let c = a_inv_sqrt * b * a_inv_sqrt;
     let c = (c + c.transpose()) * 0.5;
-    c.symmetric_eigenvalues()
-        .iter()
+    let eig = super::sym6::eigenvalues_of(&c).unwrap_or_else(|| {
+        let e = c.symmetric_eigenvalues();
+        std::array::from_fn(|i| e[i])
+    });
+    eig.iter()
         .map(|&l| {
             let ll = l.max(f64::MIN_POSITIVE).ln();
             ll * ll

@@ -209,34 +209,34 @@ fn limit_push(model: &Model, q: &[f64], zone: f64, gain: f64, z: &mut [f64]) -> 
     (m.max(0.0), any)
 }
 
-/// One damped least-squares step into `data.dq` at the Jacobian held in `data`:
-/// `dq = J_sᵀ (J_s J_sᵀ + λI)⁻¹ e + (I − J_sᵀ (J_s J_sᵀ + λI)⁻¹ J_s) z`, with the columns of the
-/// joints in `data.locked` removed when `use_locked` (they are held at a limit) and `z` (the
-/// secondary task in `data.z`) used only when `null`. Returns false when the system cannot be
-/// solved.
+/// The damped normal equations of one step at the Jacobian held in `data`: the lower triangle
+/// of `J_s J_sᵀ + λI` and, for the secondary task, `J_s z`.
+#[derive(Clone, Copy)]
+struct Normal {
+    a: [[f64; 6]; 6],
+    v: [f64; 6],
+}
+
+/// The scaled Jacobian column `c = diag(l0⁻¹ I3, I3) J_i`.
+#[inline(always)]
+fn scaled_column(col: &[f64; 6], inv_l0: f64) -> [f64; 6] {
+    [
+        col[0] * inv_l0,
+        col[1] * inv_l0,
+        col[2] * inv_l0,
+        col[3],
+        col[4],
+        col[5],
+    ]
+}
+
+/// [`Normal`] over every joint's column (`v` only when `null`).
 #[inline]
-fn dls_step(
-    data: &mut Data,
-    e: &Vec6,
-    lambda: f64,
-    inv_l0: f64,
-    null: bool,
-    use_locked: bool,
-) -> bool {
+fn normal_equations(data: &Data, lambda: f64, inv_l0: f64, null: bool) -> Normal {
     let mut a = [[0.0_f64; 6]; 6];
     let mut v = [0.0_f64; 6];
-    for (i, (col, &zi)) in data.jac.iter().zip(&data.z).enumerate() {
-        if use_locked && data.locked[i] {
-            continue;
-        }
-        let c = [
-            col[0] * inv_l0,
-            col[1] * inv_l0,
-            col[2] * inv_l0,
-            col[3],
-            col[4],
-            col[5],
-        ];
+    for (col, &zi) in data.jac.iter().zip(&data.z) {
+        let c = scaled_column(col, inv_l0);
         for r in 0..6 {
             for k in 0..=r {
                 a[r][k] += c[r] * c[k];
@@ -251,6 +251,43 @@ fn dls_step(
     for (r, row) in a.iter_mut().enumerate() {
         row[r] += lambda;
     }
+    Normal { a, v }
+}
+
+/// Removes joint `i`'s column (and its secondary velocity `zi`) from `n`: the normal equations
+/// with the joint held.
+#[inline]
+#[allow(clippy::needless_range_loop)]
+fn remove_column(n: &mut Normal, col: &[f64; 6], zi: f64, inv_l0: f64, null: bool) {
+    let c = scaled_column(col, inv_l0);
+    for r in 0..6 {
+        for k in 0..=r {
+            n.a[r][k] -= c[r] * c[k];
+        }
+    }
+    if null {
+        for r in 0..6 {
+            n.v[r] -= c[r] * zi;
+        }
+    }
+}
+
+/// One damped least-squares step into `data.dq` from the normal equations `n`:
+/// `dq = J_sᵀ (J_s J_sᵀ + λI)⁻¹ e + (I − J_sᵀ (J_s J_sᵀ + λI)⁻¹ J_s) z`, with the columns of the
+/// joints in `data.locked` left out of `n` and given no motion when `use_locked` (they are held
+/// at a limit) and `z` (the secondary task in `data.z`) used only when `null`. Returns false
+/// when the system cannot be solved.
+#[inline]
+fn dls_step(
+    data: &mut Data,
+    n: &Normal,
+    e: &Vec6,
+    inv_l0: f64,
+    null: bool,
+    use_locked: bool,
+) -> bool {
+    let mut a = n.a;
+    let mut v = n.v;
     let mut inv_d = [0.0; 6];
     if !ldlt_factor6(&mut a, &mut inv_d) {
         return false;
@@ -417,7 +454,8 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
         // A secondary step after convergence may leave the tight tolerance by a little (it is
         // second order in the step); the primary task pulls the iterate back.
         let secondary = ever_conv && null;
-        if !dls_step(data, &e, lambda, inv_l0, null, false) {
+        let mut normal = normal_equations(data, lambda, inv_l0, null);
+        if !dls_step(data, &normal, &e, inv_l0, null, false) {
             break;
         }
         // Joints at a limit whose step points outwards are held there (active set): their
@@ -427,11 +465,12 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
             let lk = !j.wraps() && ((qi <= j.lower && d < 0.0) || (qi >= j.upper && d > 0.0));
             data.locked[i] = lk;
             if lk {
+                remove_column(&mut normal, &data.jac[i], data.z[i], inv_l0, null);
                 data.z[i] = 0.0;
                 any_locked = true;
             }
         }
-        if any_locked && !dls_step(data, &e, lambda, inv_l0, null, true) {
+        if any_locked && !dls_step(data, &normal, &e, inv_l0, null, true) {
             break;
         }
         let step2: f64 = data.dq.iter().map(|d| d * d).sum();

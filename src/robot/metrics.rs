@@ -45,13 +45,14 @@ pub fn scaled_jacobian_gram(data: &Data, l0: f64) -> Mat6 {
 /// Singular values of `J_s` via the eigenvalues of `J_s J_sᵀ` (after [`super::jacobian`]).
 pub fn conditioning(data: &Data, l0: f64) -> Conditioning {
     let g = scaled_jacobian_gram(data, l0);
-    let eig = g.symmetric_eigenvalues();
-    let mut lmin = f64::INFINITY;
-    let mut lmax: f64 = 0.0;
-    for &l in eig.iter() {
-        lmin = lmin.min(l);
-        lmax = lmax.max(l);
-    }
+    let (lmin, lmax) = match crate::math::sym6::eigenvalues_of(&g) {
+        Some(eig) => (eig[0], eig[5]),
+        // Non-finite Jacobian entries: nalgebra's answer (NaN) rather than a made-up one.
+        None => {
+            let eig = g.symmetric_eigenvalues();
+            (eig.min(), eig.max())
+        }
+    };
     let sigma_min = lmin.max(0.0).sqrt();
     let sigma_max = lmax.max(0.0).sqrt();
     let kappa = if sigma_min > 0.0 {
