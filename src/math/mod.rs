@@ -30,7 +30,7 @@ pub type Vec6 = nalgebra::Vector6<f64>;
 /// 6×6 matrix of f64.
 pub type Mat6 = nalgebra::Matrix6<f64>;
 
-pub use trig::sin_cos;
+pub use trig::{sin_cos, sin_cos_lanes};
 
 /// Wraps an angle to `[-π, π)`.
 #[inline]

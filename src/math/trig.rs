@@ -28,7 +28,35 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() >= 1e5 || x.is_nan() {
         return libm::sincos(x);
     }
-    let k = (x * INV_PIO2 + TO_INT) - TO_INT;
+    kernel(x)
+}
+
+/// `(sin x, cos x)` of every lane (zero-padded joint vectors): the branch-free kernel on all
+/// lanes at once, so the compiler can vectorise it; identical to [`sin_cos`] lane by lane.
+#[inline(always)]
+pub fn sin_cos_lanes<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+    let mut s = [0.0; N];
+    let mut c = [0.0; N];
+    if x.iter().any(|v| v.abs() >= 1e5 || v.is_nan()) {
+        for ((si, ci), &xi) in s.iter_mut().zip(&mut c).zip(x) {
+            (*si, *ci) = sin_cos(xi);
+        }
+        return (s, c);
+    }
+    for ((si, ci), &xi) in s.iter_mut().zip(&mut c).zip(x) {
+        (*si, *ci) = kernel(xi);
+    }
+    (s, c)
+}
+
+/// The reduction and both kernels for `|x| < 1e5`, without branches: the quadrant comes from
+/// the low bits of the rounding constant's sum (`x·2/π + 1.5·2⁵²` holds `2⁵¹ + k` in its
+/// mantissa), and the quadrant's swap and signs are applied with bit masks.
+#[inline(always)]
+fn kernel(x: f64) -> (f64, f64) {
+    let kf = x * INV_PIO2 + TO_INT;
+    let quadrant = kf.to_bits();
+    let k = kf - TO_INT;
     let r = (x - k * PIO2_1) - k * PIO2_1T;
     let z = r * r;
     let w = z * z;
@@ -38,14 +66,14 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let hz = 0.5 * z;
     let one_m = 1.0 - hz;
     let c = one_m + (((1.0 - one_m) - hz) + z * cr);
-    // k is an exact integer with |k| < 2^17 here.
-    #[allow(clippy::cast_possible_truncation)]
-    match (k as i64) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+    // Quadrant k mod 4: 0 → (s, c), 1 → (c, −s), 2 → (−s, −c), 3 → (−c, s).
+    let swap = (quadrant & 1).wrapping_neg();
+    let (sb, cb) = (s.to_bits(), c.to_bits());
+    let a = (cb & swap) | (sb & !swap);
+    let b = (sb & swap) | (cb & !swap);
+    let sign_a = (quadrant & 2) << 62;
+    let sign_b = (quadrant.wrapping_add(1) & 2) << 62;
+    (f64::from_bits(a ^ sign_a), f64::from_bits(b ^ sign_b))
 }
 
 #[cfg(test)]
@@ -75,6 +103,24 @@ mod tests {
             worst = worst.max((s - x.sin()).abs()).max((c - x.cos()).abs());
         }
         assert!(worst < 4e-16, "worst abs error {worst:e}");
+        // The lanes give bit for bit what the scalar function gives, on both paths.
+        let mut x = -12.0;
+        while x < 12.0 {
+            let v = [x, -x, 0.5 * x, x + 1e-9, 3.0 * x, 0.0, -0.0, x * x];
+            let (s, c) = sin_cos_lanes(&v);
+            for (i, &xi) in v.iter().enumerate() {
+                let (si, ci) = sin_cos(xi);
+                assert_eq!(
+                    (s[i].to_bits(), c[i].to_bits()),
+                    (si.to_bits(), ci.to_bits()),
+                    "{xi}"
+                );
+            }
+            x += 0.013_7;
+        }
+        let (s, c) = sin_cos_lanes(&[1e6, 0.3]);
+        assert_eq!((s[1], c[1]), sin_cos(0.3));
+        assert_eq!((s[0], c[0]), libm::sincos(1e6));
         let (s, c) = sin_cos(f64::NAN);
         assert!(s.is_nan() && c.is_nan());
     }

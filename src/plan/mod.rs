@@ -159,9 +159,12 @@ impl Planner<'_> {
             collision: collision::CollisionContext::new(model, s, scene, table_z, "settings")?,
         };
         let all = s.all_stages || method == Method::M1;
+        // One candidate per task: candidates differ in cost by 10× (a QGMM rejection against a
+        // full sequential IK near a limit), so rayon's default chunks leave a worker idle.
         let results: Vec<(CandidateTrace, StageClock)> = scene
             .grasps
             .par_iter()
+            .with_max_len(1)
             .enumerate()
             .map_init(
                 || Data::new(model),

@@ -8,8 +8,8 @@ use super::data::Data;
 use super::model::{JointKind, Model};
 use crate::math::{Mat3, Pose, Vec3};
 
-/// Chains up to this many joints take the batched sin/cos path.
-const MAX_FAST_DOF: usize = 12;
+/// Chains up to this many joints take the batched (vectorised) sin/cos path.
+const MAX_FAST_DOF: usize = 8;
 
 /// Forward kinematics of the TCP (or tip): fills the joint frames and returns `base_from_tcp`.
 /// `q` has one value per chain joint (limits are not checked).
@@ -23,13 +23,14 @@ pub fn fk<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d Pose {
     let mut r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
     let mut t = [0.0; 3];
     // All sines and cosines first (independent of the chain, so they pipeline).
-    let mut sc = [(0.0, 1.0); MAX_FAST_DOF];
     let fast = q.len() <= MAX_FAST_DOF;
-    if fast {
-        for (o, &qi) in sc.iter_mut().zip(q) {
-            *o = crate::math::sin_cos(qi);
-        }
-    }
+    let (sin, cos) = if fast {
+        let mut x = [0.0; MAX_FAST_DOF];
+        x[..q.len()].copy_from_slice(q);
+        crate::math::sin_cos_lanes(&x)
+    } else {
+        ([0.0; MAX_FAST_DOF], [1.0; MAX_FAST_DOF])
+    };
     for (i, ((joint, frame), &qi)) in model
         .joints
         .iter()
@@ -68,7 +69,7 @@ pub fn fk<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d Pose {
         match joint.kind {
             JointKind::Revolute | JointKind::Continuous => {
                 let (s, c) = if fast {
-                    sc[i]
+                    (sin[i], cos[i])
                 } else {
                     crate::math::sin_cos(qi)
                 };
