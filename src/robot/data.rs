@@ -26,6 +26,11 @@ pub struct Data {
     /// evaluated, so a rejected step is undone by a swap instead of another FK.
     pub(crate) frames_kept: Vec<Pose>,
     pub(crate) tcp_kept: Pose,
+    /// The configuration `frames` and `tcp` were computed for, when `frames_valid` (set by the
+    /// IK at the end of an attempt, cleared by every [`super::fk`]), so the next warm solve
+    /// from that configuration skips its first FK.
+    pub(crate) frames_q: Vec<f64>,
+    pub(crate) frames_valid: bool,
     /// Collision scratch: world pose of every body's core and of its bounding-sphere centre
     /// after the last [`super::collision::place`], and the per-pair lower bounds.
     pub(crate) bodies: Vec<Pose>,
@@ -49,6 +54,8 @@ impl Data {
             locked: vec![false; n],
             frames_kept: vec![Pose::IDENTITY; n],
             tcp_kept: Pose::IDENTITY,
+            frames_q: vec![0.0; n],
+            frames_valid: false,
             bodies: vec![Pose::IDENTITY; model.collision.bodies.len()],
             centers: vec![crate::math::Vec3::zeros(); model.collision.bodies.len()],
             lbs: Vec::with_capacity(model.collision.bodies.len().pow(2) / 2 + 1),

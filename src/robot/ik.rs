@@ -394,9 +394,13 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
     let mut null_scale = 1.0_f64;
     let mut still = 0;
     let mut capped = false;
-    let q = std::mem::take(&mut data.q);
-    fk(model, data, &q);
-    data.q = q;
+    // The frames are often those of this very configuration already (a warm waypoint seeded
+    // with the previous waypoint's final iterate).
+    if !(data.frames_valid && data.frames_q == data.q) {
+        let q = std::mem::take(&mut data.q);
+        fk(model, data, &q);
+        data.q = q;
+    }
     let (mut e, mut pe, mut re) = residual(target, &data.tcp, l0);
     let mut cost = e.norm_squared();
     loop {
@@ -528,6 +532,8 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
             } else if ever_conv {
                 mult *= 10.0;
                 if mult >= MULT_MAX {
+                    std::mem::swap(&mut data.frames, &mut data.frames_kept);
+                    data.tcp = data.tcp_kept;
                     break;
                 }
             } else {
@@ -544,6 +550,10 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
             data.tcp = data.tcp_kept;
         }
     }
+    // Every exit leaves the frames and TCP of `data.q` in `data` (a rejected trial is undone
+    // before leaving).
+    data.frames_q.copy_from_slice(&data.q);
+    data.frames_valid = true;
     Attempt {
         best,
         iters,

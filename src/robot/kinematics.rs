@@ -19,6 +19,7 @@ const MAX_FAST_DOF: usize = 8;
 #[inline]
 pub fn fk<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d Pose {
     assert_eq!(q.len(), model.dof(), "q has the wrong length");
+    data.frames_valid = false;
     // Raw column-major arrays in the loop: the compiler keeps them in registers.
     let mut r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
     let mut t = [0.0; 3];
