@@ -22,6 +22,10 @@ pub struct Data {
     pub(crate) q_trial: Vec<f64>,
     pub(crate) z: Vec<f64>,
     pub(crate) locked: Vec<bool>,
+    /// IK scratch: the last accepted step and an extrapolated trial (the slow-convergence
+    /// acceleration).
+    pub(crate) step_prev: Vec<f64>,
+    pub(crate) q_ext: Vec<f64>,
     /// IK scratch: the joint frames and TCP of the kept iterate while a trial step is
     /// evaluated, so a rejected step is undone by a swap instead of another FK.
     pub(crate) frames_kept: Vec<Pose>,
@@ -52,6 +56,8 @@ impl Data {
             q_trial: vec![0.0; n],
             z: vec![0.0; n],
             locked: vec![false; n],
+            step_prev: vec![0.0; n],
+            q_ext: vec![0.0; n],
             frames_kept: vec![Pose::IDENTITY; n],
             tcp_kept: Pose::IDENTITY,
             frames_q: vec![0.0; n],

@@ -186,3 +186,40 @@ fn sequential_residual_on_an_unreachable_path_is_no_worse_than_a_reference_dls()
         );
     }
 }
+
+/// A path whose end lies past a slowly converging valley (the demo's candidate #37: joint 4
+/// held at its limit, the reduced arm nearly singular, steps shrinking by ≈ 6 % per iteration):
+/// the sequential IK must follow the valley to the exactly reachable end instead of stopping on
+/// a residual that only creeps down (it stopped at 0.0249 m, over the 0.02 m endpoint tolerance,
+/// before the IK extrapolated such steps).
+#[test]
+fn a_slowly_converging_valley_is_followed_to_its_reachable_end() {
+    use physv2a::plan::{Method, Settings, StageId};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/demo.json");
+    let scene = physv2a::scene::Scene::load(&path).unwrap();
+    let t = crate::plan::plan_with(&scene, &Settings::default(), Method::M2);
+    let c = &t.candidates[37];
+    let full = c
+        .stages
+        .iter()
+        .find(|r| r.stage == StageId::FullIk)
+        .unwrap();
+    assert!(full.passed, "{full:?}");
+    let last = *c.ik_pos_err.last().unwrap();
+    assert!(last < 1e-5, "end residual {last} m");
+    // The end pose is reachable on its own (cold IK with restarts from the home seed).
+    let m = scene
+        .robot_model(std::path::Path::new("."), "test")
+        .unwrap();
+    let mut data = Data::new(&m);
+    let row = c.tcp.last().unwrap();
+    let target = Pose::from_pos_quat([row[0], row[1], row[2]], [row[3], row[4], row[5], row[6]]);
+    let cold = robot::solve(
+        &m,
+        &mut data,
+        &target,
+        robot::auto_home(&m),
+        &IkOptions::default(),
+    );
+    assert!(cold.report.converged, "{:?}", cold.report);
+}
