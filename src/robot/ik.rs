@@ -316,6 +316,22 @@ fn dls_step(
     true
 }
 
+/// FK of a trial configuration, keeping the current frames and TCP so that a rejected trial
+/// is undone by [`undo_trial`] (a swap) instead of another FK.
+#[inline]
+fn fk_trial(model: &Model, data: &mut Data, q: &[f64]) {
+    std::mem::swap(&mut data.frames, &mut data.frames_kept);
+    data.tcp_kept = data.tcp;
+    fk(model, data, q);
+}
+
+/// Restores the frames and TCP kept by [`fk_trial`].
+#[inline]
+fn undo_trial(data: &mut Data) {
+    std::mem::swap(&mut data.frames, &mut data.frames_kept);
+    data.tcp = data.tcp_kept;
+}
+
 /// The best iterate of an attempt.
 #[derive(Clone, Copy, Debug)]
 struct Best {
@@ -497,10 +513,7 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
         }
         let mut qt = std::mem::take(&mut data.q_trial);
         model.project_to_limits(&mut qt);
-        // Keep the current frames (for the next Jacobian if the trial is rejected).
-        std::mem::swap(&mut data.frames, &mut data.frames_kept);
-        data.tcp_kept = data.tcp;
-        fk(model, data, &qt);
+        fk_trial(model, data, &qt);
         data.q_trial = qt;
         iters += 1;
         let (et, pet, ret) = residual(target, &data.tcp, l0);
@@ -559,9 +572,7 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
                     }
                     let mut qx = std::mem::take(&mut data.q_ext);
                     model.project_to_limits(&mut qx);
-                    std::mem::swap(&mut data.frames, &mut data.frames_kept);
-                    data.tcp_kept = data.tcp;
-                    fk(model, data, &qx);
+                    fk_trial(model, data, &qx);
                     iters += 1;
                     let (ex, pex, rex) = residual(target, &data.tcp, l0);
                     let cost_x = ex.norm_squared();
@@ -574,8 +585,7 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
                         ext_f = (2.0 * ext_f).min(EXTRAPOLATE_MAX);
                     } else {
                         ext_f = 1.0;
-                        std::mem::swap(&mut data.frames, &mut data.frames_kept);
-                        data.tcp = data.tcp_kept;
+                        undo_trial(data);
                     }
                     data.q_ext = qx;
                 }
@@ -594,8 +604,7 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
             } else if ever_conv {
                 mult *= 10.0;
                 if mult >= MULT_MAX {
-                    std::mem::swap(&mut data.frames, &mut data.frames_kept);
-                    data.tcp = data.tcp_kept;
+                    undo_trial(data);
                     break;
                 }
             } else {
@@ -607,9 +616,8 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
                 mult *= 10.0;
                 null_ok = false;
             }
-            // Restore the frames of the kept configuration for the next Jacobian.
-            std::mem::swap(&mut data.frames, &mut data.frames_kept);
-            data.tcp = data.tcp_kept;
+            // The kept configuration's frames serve the next Jacobian.
+            undo_trial(data);
         }
     }
     // Every exit leaves the frames and TCP of `data.q` in `data` (a rejected trial is undone
