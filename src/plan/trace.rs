@@ -35,18 +35,6 @@ pub enum StageId {
 }
 
 impl StageId {
-    /// The gate order of the stages that always run.
-    pub const GATE: [Self; 8] = [
-        Self::Workspace,
-        Self::Qgmm,
-        Self::StartIk,
-        Self::EndIk,
-        Self::FullIk,
-        Self::JointLimit,
-        Self::Continuity,
-        Self::Singularity,
-    ];
-
     /// Every stage id in gate order (the opt-in ones included).
     pub const ALL: [Self; 10] = [
         Self::Workspace,

@@ -548,17 +548,19 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
                 // or a nearly singular valley): when the step keeps its direction and shrinks
                 // by a ratio r > 1/2, try going further along it (up to the limit of the
                 // geometric series, q + s·r/(1 − r)), doubling the reach while that pays.
+                // This step (new q − old q, the old one now in q_trial) goes into q_ext and
+                // then becomes step_prev by a swap; dot and norms compare it with the last one.
                 let (mut dot, mut n1, mut n0) = (0.0, 0.0, 0.0);
-                for ((p, (&a, &b)), s) in data
+                for ((&p, (&a, &b)), s) in data
                     .step_prev
-                    .iter_mut()
+                    .iter()
                     .zip(data.q.iter().zip(&data.q_trial))
                     .zip(data.q_ext.iter_mut())
                 {
                     let d = a - b;
-                    dot += d * *p;
+                    dot += d * p;
                     n1 += d * d;
-                    n0 += *p * *p;
+                    n0 += p * p;
                     *s = d;
                 }
                 let consistent = have_prev && n1 < n0 && dot > 0.0 && dot * dot > 0.98 * n1 * n0;

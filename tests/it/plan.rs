@@ -290,7 +290,7 @@ fn every_stage_rejects_something_across_the_four_tasks() {
     // tracking), no candidate of the shipped scenes steps more than 0.35 rad between frames:
     // `continuity` rejects nothing there (it is exercised by
     // `later_stages_reject_with_their_thresholds`); every other stage rejects something.
-    for s in StageId::GATE {
+    for s in plan::gate::STAGE_ORDER.iter().map(|(id, _)| *id) {
         if s != StageId::Continuity {
             assert!(seen.contains(&s), "no rejection at {s}: {seen:?}");
         }
