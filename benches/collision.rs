@@ -12,11 +12,11 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use physv2a::plan::collision::CollisionContext;
-use physv2a::plan::{self, Method, Planner, Settings};
-use physv2a::robot::collision::{closest, place};
-use physv2a::robot::{Data, Model, Robot, TipChoice};
-use physv2a::scene::Scene;
+use physv2a_core::plan::collision::CollisionContext;
+use physv2a_core::plan::{self, Method, Settings};
+use physv2a_core::robot::collision::{closest, place};
+use physv2a_core::robot::{Data, Model, Robot, TipChoice};
+use physv2a_core::scene::Scene;
 
 fn per_waypoint(ctx: &CollisionContext, model: &Model, data: &mut Data, qs: &[Vec<f64>]) -> f64 {
     let mut acc = 0.0;
@@ -45,24 +45,25 @@ fn bench(c: &mut Criterion) {
         ("peg", false),
         ("demo", true),
     ] {
-        let path = format!("{}/assets/scenes/{name}.json", env!("CARGO_MANIFEST_DIR"));
+        let path = format!(
+            "{}/assets/scenes/{name}.json",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/../..")
+        );
         let scene = Scene::load(std::path::Path::new(&path)).unwrap();
-        let model = scene.robot_model(std::path::Path::new("."), &path).unwrap();
-        let (file, gmm) = plan::load_qgmm(&model, &settings).unwrap();
-        let shell = plan::Shell::sample(&model, settings.workspace.reach_samples, settings.seed);
+        let pc = plan::PlanContext::load(
+            &scene,
+            std::path::Path::new("."),
+            &path,
+            &settings,
+            "settings",
+        )
+        .unwrap();
+        let model = &pc.model;
         let all = Settings {
             all_stages,
             ..settings.clone()
         };
-        let t = Planner {
-            model: &model,
-            gmm: &gmm,
-            model_threshold: file.threshold,
-            settings: &all,
-            shell,
-        }
-        .run(&scene, Method::M2)
-        .unwrap();
+        let t = pc.planner(&all).unwrap().run(&scene, Method::M2).unwrap();
         let qs: Vec<Vec<f64>> = t
             .candidates
             .iter()
@@ -71,21 +72,24 @@ fn bench(c: &mut Criterion) {
             .filter(|j| j.len() == scene.times.len())
             .flatten()
             .collect();
-        let ctx = CollisionContext::new(&model, &settings, &scene, t.table_z, "bench")
+        let ctx = CollisionContext::new(model, &settings, &scene, t.table_z, "bench")
             .unwrap()
             .unwrap();
-        let mut data = Data::new(&model);
+        let mut data = Data::new(model);
         g.throughput(Throughput::Elements(qs.len() as u64));
         let mode = if all_stages { "all stages" } else { "gate" };
         g.bench_function(
             format!("rm75 {name} {mode} ({} waypoints)", qs.len()),
             |b| {
-                b.iter(|| black_box(per_waypoint(&ctx, &model, &mut data, &qs)));
+                b.iter(|| black_box(per_waypoint(&ctx, model, &mut data, &qs)));
             },
         );
     }
     // Random configurations, both robots (a table at z = 0, the demo scene's phases).
-    let path = format!("{}/assets/scenes/demo.json", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/assets/scenes/demo.json",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../..")
+    );
     let scene = Scene::load(std::path::Path::new(&path)).unwrap();
     for robot in ["rm75", "panda"] {
         use rand::SeedableRng as _;

@@ -10,8 +10,8 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use physv2a::math::Pose;
-use physv2a::robot::{self, Data, IkOptions, Model, Robot, SeqOptions, TipChoice};
+use physv2a_core::math::Pose;
+use physv2a_core::robot::{self, Data, IkOptions, Model, Robot, SeqOptions, TipChoice};
 use rand::SeedableRng as _;
 
 fn random_qs(model: &Model, n: usize, seed: u64) -> Vec<Vec<f64>> {
@@ -121,7 +121,9 @@ fn bench_robot(c: &mut Criterion, name: &str) {
     g.bench_function("sym6 eigenvalues of J_s J_s^T", |b| {
         b.iter(|| {
             i = (i + 1) & 1023;
-            black_box(physv2a::math::sym6::eigenvalues_of(black_box(&grams[i])));
+            black_box(physv2a_core::math::sym6::eigenvalues_of(black_box(
+                &grams[i],
+            )));
         });
     });
     g.bench_function("nalgebra symmetric_eigenvalues of J_s J_s^T", |b| {

@@ -12,16 +12,16 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, criterion_group, criterion_main};
 use eframe::egui;
 use egui_kittest::Harness;
-use physv2a::plan::{Method, Settings};
-use physv2a::scene::Scene;
-use physv2a::ui::{EditState, PanelApp};
+use physv2a_core::plan::{Method, Settings};
+use physv2a_core::scene::Scene;
+use physv2a_panel::{EditState, PanelApp};
 
 fn harness() -> Harness<'static, PanelApp> {
     let path = format!("{}/assets/scenes/demo.json", env!("CARGO_MANIFEST_DIR"));
     let scene = Scene::load(std::path::Path::new(&path)).unwrap();
-    let mask = physv2a::smask::suggest_heuristic(&scene).unwrap();
+    let mask = physv2a_core::smask::suggest_heuristic(&scene).unwrap();
     let settings = Settings::default();
-    let ws = physv2a::ui::workspace(scene, std::path::Path::new("."), &path, &settings).unwrap();
+    let ws = physv2a_panel::workspace(scene, std::path::Path::new("."), &path, &settings).unwrap();
     let edit = EditState {
         settings,
         method: Method::M3,
@@ -64,7 +64,12 @@ fn bench(c: &mut Criterion) {
         lat.push(t.elapsed().as_secs_f64() * 1e3);
         job_ms.push(h.state().last_run_millis().unwrap_or(0.0));
         let tr = h.state().trace.as_ref().unwrap();
-        refine_ms.push(tr.timings_ms.get("refinement").copied().unwrap_or(0.0));
+        refine_ms.push(
+            tr.timings_ms
+                .get(&physv2a_core::plan::Timing::Refinement)
+                .copied()
+                .unwrap_or(0.0),
+        );
     }
     let med = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);

@@ -10,31 +10,33 @@ use std::collections::BTreeMap;
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use physv2a::plan::{self, Method, Planner, Settings};
-use physv2a::scene::Scene;
+use physv2a_core::plan::{self, Method, Settings};
+use physv2a_core::scene::Scene;
 
 fn bench(c: &mut Criterion) {
     let settings = Settings::default();
     let mut g = c.benchmark_group("gate+score (M2, 50 candidates × 100 frames, RM75)");
     g.sample_size(30);
     for name in ["demo", "book", "bowl", "peg", "tray"] {
-        let path = format!("{}/assets/scenes/{name}.json", env!("CARGO_MANIFEST_DIR"));
+        let path = format!(
+            "{}/assets/scenes/{name}.json",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/../..")
+        );
         let scene = Scene::load(std::path::Path::new(&path)).unwrap();
-        let model = scene.robot_model(std::path::Path::new("."), &path).unwrap();
-        let (file, gmm) = plan::load_qgmm(&model, &settings).unwrap();
-        let shell = plan::Shell::sample(&model, settings.workspace.reach_samples, settings.seed);
-        let planner = Planner {
-            model: &model,
-            gmm: &gmm,
-            model_threshold: file.threshold,
-            settings: &settings,
-            shell,
-        };
+        let ctx = plan::PlanContext::load(
+            &scene,
+            std::path::Path::new("."),
+            &path,
+            &settings,
+            "settings",
+        )
+        .unwrap();
+        let planner = ctx.planner(&settings).unwrap();
         let mut per_stage: BTreeMap<String, Vec<f64>> = BTreeMap::new();
         for _ in 0..30 {
             let t = planner.run(&scene, Method::M2).unwrap();
             for (k, v) in t.timings_ms {
-                per_stage.entry(k).or_default().push(v);
+                per_stage.entry(k.to_string()).or_default().push(v);
             }
         }
         let med = |v: &mut Vec<f64>| {

@@ -8,8 +8,8 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use physv2a::reach::{self, EmOptions, Row, TrainOptions};
-use physv2a::robot::{Robot, TipChoice};
+use physv2a_core::reach::{self, EmOptions, Row, TrainOptions};
+use physv2a_core::robot::{Robot, TipChoice};
 
 fn bench_robot(c: &mut Criterion, name: &str) {
     let model = Robot::load(name, &TipChoice::Default).unwrap();

@@ -9,26 +9,28 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use physv2a::plan::{self, Method, Planner, Settings};
-use physv2a::scene::Scene;
+use physv2a_core::plan::{self, Method, Settings};
+use physv2a_core::scene::Scene;
 
 fn bench(c: &mut Criterion) {
     let settings = Settings::default();
     let mut g = c.benchmark_group("refinement (M3, levels 1+2, 100 frames, RM75)");
     g.sample_size(20);
     for name in ["demo", "book", "bowl", "peg", "tray"] {
-        let path = format!("{}/assets/scenes/{name}.json", env!("CARGO_MANIFEST_DIR"));
+        let path = format!(
+            "{}/assets/scenes/{name}.json",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/../..")
+        );
         let scene = Scene::load(std::path::Path::new(&path)).unwrap();
-        let model = scene.robot_model(std::path::Path::new("."), &path).unwrap();
-        let (file, gmm) = plan::load_qgmm(&model, &settings).unwrap();
-        let shell = plan::Shell::sample(&model, settings.workspace.reach_samples, settings.seed);
-        let planner = Planner {
-            model: &model,
-            gmm: &gmm,
-            model_threshold: file.threshold,
-            settings: &settings,
-            shell,
-        };
+        let ctx = plan::PlanContext::load(
+            &scene,
+            std::path::Path::new("."),
+            &path,
+            &settings,
+            "settings",
+        )
+        .unwrap();
+        let planner = ctx.planner(&settings).unwrap();
         let trace = planner.run_with_mask(&scene, Method::M3, None).unwrap();
         let Some(r) = &trace.refinement else {
             println!("{name}: no selection, nothing to refine");

@@ -1,6 +1,7 @@
 <?xml version="1.0"?>
 <!-- Franka Emika Panda (FER) arm + hand, written for physv2a from the manufacturer's published numbers
-     (franka_description kinematics, FCI joint limits and velocities, inertials: KINEMATICS.md 2.2-2.6).
+     (frankaemika/franka_description robots/fer/{kinematics,joint_limits,inertials}.yaml and
+     end_effectors/common/franka_hand.xacro: kinematics, FCI joint limits, velocities, inertials).
      Primitive geometry only. Default tip: panda_hand_tcp. -->
 <robot name="panda">
   <material name="panda_white"><color rgba="0.95 0.95 0.95 1"/></material>

@@ -1,7 +1,8 @@
 <?xml version="1.0"?>
 <!-- RealMan RM75-B, written for physv2a from the manufacturer's published numbers
      (rm_models RM75-B.urdf frame convention: link_1..link_7, every axis +z, pi/2 exact;
-     limits, velocities, efforts and inertials from KINEMATICS.md 1.3a / 1.5). Primitive geometry only.
+     limits, velocities, efforts and inertials from the same file, RealManRobot/rm_models
+     RM75/urdf/RM75-B/urdf/RM75-B.urdf). Primitive geometry only.
      The TCP (link_7 + 0.13 m along z, the paper's tool offset) is also present as the fixed link "tcp". -->
 <robot name="rm75">
   <material name="rm_white"><color rgba="0.92 0.92 0.92 1"/></material>
@@ -63,7 +64,7 @@
       <geometry><cylinder radius="0.04" length="0.256"/></geometry>
       <material name="rm_white"/>
     </visual>
-    <!-- Upper arm J2 -> J3 (d3 = 256 mm, KINEMATICS.md), radius of the WHJ60/WHJ30 housings (0.04). Tube ends keep (r1 + r2 + 5 mm) / (2 sin(phi_min / 2)) from the pivot of the neighbouring joint, phi_min = 180 deg - its limit, so the arm folds to its joint limits without touching itself; the joint housings are their own capsules. -->
+    <!-- Upper arm J2 -> J3 (d3 = 256 mm, RealMan's MDH table: RealManRobot/rm_docs docs/robot/robotParameter/RM75OntologyParameters.md), radius of the WHJ60/WHJ30 housings (0.04). Tube ends keep (r1 + r2 + 5 mm) / (2 sin(phi_min / 2)) from the pivot of the neighbouring joint, phi_min = 180 deg - its limit, so the arm folds to its joint limits without touching itself; the joint housings are their own capsules. -->
     <collision>
       <origin xyz="0 -0.128 0" rpy="1.5707963267948966 0 0"/>
       <geometry><capsule radius="0.04" length="0.046"/></geometry>

@@ -1,7 +1,7 @@
 //! Parsing helpers for command-line values (comma-separated numbers, poses).
 
-use super::bad;
-use physv2a::math::{Pose, quat};
+use super::common::bad;
+use physv2a_core::math::{Pose, quat};
 
 /// Parses `a,b,c` into finite numbers; `field` names the flag in errors.
 pub(crate) fn parse_list(field: &str, s: &str) -> anyhow::Result<Vec<f64>> {

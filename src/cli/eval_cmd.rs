@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use clap::Args;
 
-use super::bad;
-use physv2a::eval::{self, TrialScene};
-use physv2a::plan::Method;
-use physv2a::scene::Scene;
+use super::common::bad;
+use physv2a_core::eval::{self, TrialScene};
+use physv2a_core::plan::Method;
+use physv2a_core::scene::Scene;
 
 #[derive(Args, Debug)]
 pub(crate) struct EvalArgs {
@@ -74,7 +74,7 @@ fn scene_trials(dir: &Path) -> Result<Vec<TrialScene>> {
 }
 
 pub(crate) fn run(a: &EvalArgs) -> Result<()> {
-    let settings = super::run_cmd::load_settings(a.settings.as_deref())?;
+    let settings = super::common::load_settings(a.settings.as_deref())?;
     if a.trials == 0 || a.trials > 10_000 {
         return Err(bad(format!(
             "--trials: {} is not within 1..=10000",
@@ -111,10 +111,10 @@ pub(crate) fn run(a: &EvalArgs) -> Result<()> {
         }
         None => {
             for t in &a.tasks {
-                if !physv2a::scene::synth::TASKS.contains(&t.as_str()) {
+                if !physv2a_core::scene::synth::TASKS.contains(&t.as_str()) {
                     return Err(bad(format!(
                         "--tasks: \"{t}\" is not a task ({})",
-                        physv2a::scene::synth::TASKS.join(", ")
+                        physv2a_core::scene::synth::TASKS.join(", ")
                     )));
                 }
             }
@@ -132,9 +132,9 @@ pub(crate) fn run(a: &EvalArgs) -> Result<()> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let use_vlm = a.smask == "vlm";
-    let mask_for = |scene: &Scene| -> physv2a::Result<Option<physv2a::smask::MaskFile>> {
+    let mask_for = |scene: &Scene| -> physv2a_core::Result<Option<physv2a_core::smask::MaskFile>> {
         if use_vlm {
-            Ok(Some(physv2a::smask::suggest_vlm(
+            Ok(Some(physv2a_vlm::suggest_vlm(
                 scene,
                 &scene.id,
                 Path::new("."),
@@ -163,10 +163,10 @@ pub(crate) fn run(a: &EvalArgs) -> Result<()> {
         "heuristic (offline, deterministic)".into()
     };
     let report = eval::report::build(&results, &methods, &tasks, per_task, a.seed, &provider);
-    let success = eval::figures::success_svg(&report)?;
+    let success = physv2a_report::success_svg(&report)?;
     let mut figures = vec![("success_rate.svg", "Task success rate per method and task")];
     let airm = match &report.representative {
-        Some((task, trial, b, af)) => Some(eval::figures::airm_svg(task, *trial, b, af)?),
+        Some((task, trial, b, af)) => Some(physv2a_report::airm_svg(task, *trial, b, af)?),
         None => None,
     };
     if airm.is_some() {
@@ -178,11 +178,11 @@ pub(crate) fn run(a: &EvalArgs) -> Result<()> {
     let md = report.markdown(&figures);
     std::fs::create_dir_all(&a.out)?;
     let json = serde_json::to_string_pretty(&report)?;
-    physv2a::io::write_atomic(&a.out.join("report.json"), json.as_bytes())?;
-    physv2a::io::write_atomic(&a.out.join("report.md"), md.as_bytes())?;
-    physv2a::io::write_atomic(&a.out.join("success_rate.svg"), success.as_bytes())?;
+    physv2a_core::io::write_atomic(&a.out.join("report.json"), json.as_bytes())?;
+    physv2a_core::io::write_atomic(&a.out.join("report.md"), md.as_bytes())?;
+    physv2a_core::io::write_atomic(&a.out.join("success_rate.svg"), success.as_bytes())?;
     if let Some(s) = airm {
-        physv2a::io::write_atomic(&a.out.join("airm_per_frame.svg"), s.as_bytes())?;
+        physv2a_core::io::write_atomic(&a.out.join("airm_per_frame.svg"), s.as_bytes())?;
     }
     if a.json {
         println!("{json}");

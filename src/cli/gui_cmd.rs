@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context as _, Result};
 use clap::Args;
 
-use physv2a::plan::Method;
-use physv2a::scene::Scene;
+use physv2a_core::plan::Method;
+use physv2a_core::scene::Scene;
 
 #[derive(Args, Debug)]
 pub(crate) struct GuiArgs {
@@ -16,8 +16,8 @@ pub(crate) struct GuiArgs {
     #[arg(long)]
     settings: Option<PathBuf>,
     /// Method to start with (a session brings its own).
-    #[arg(long, value_enum, default_value_t = super::run_cmd::MethodArg::M3)]
-    method: super::run_cmd::MethodArg,
+    #[arg(long, value_enum, default_value_t = super::common::MethodArg::M3)]
+    method: super::common::MethodArg,
     /// Name of the session "Save session" writes (`sessions/<name>.session.json`).
     #[arg(long, default_value = "panel")]
     session_name: String,
@@ -37,15 +37,15 @@ pub(crate) struct GuiArgs {
 pub(crate) fn run(a: &GuiArgs) -> Result<()> {
     if let Some(dir) = &a.annotate {
         let name = a.annotator.as_deref().unwrap_or_default();
-        physv2a::ui::annotate::run(dir, name)?;
+        physv2a_panel::annotate::run(dir, name)?;
         return Ok(());
     }
     let (scene, src, base, settings, method, mask) = match &a.input {
         None => {
             let scene = Scene::parse(super::session_cmd::DEMO_SCENE, "assets/scenes/demo.json")
                 .context("the shipped demo scene")?;
-            let mask = physv2a::smask::suggest_heuristic(&scene)?;
-            let settings = super::run_cmd::load_settings(a.settings.as_deref())?;
+            let mask = physv2a_core::smask::suggest_heuristic(&scene)?;
+            let settings = super::common::load_settings(a.settings.as_deref())?;
             (
                 scene,
                 "assets/scenes/demo.json".to_owned(),
@@ -71,10 +71,10 @@ pub(crate) fn run(a: &GuiArgs) -> Result<()> {
         }
         Some(p) => {
             let scene = Scene::load(p)?;
-            let settings = super::run_cmd::load_settings(a.settings.as_deref())?;
+            let settings = super::common::load_settings(a.settings.as_deref())?;
             let method: Method = a.method.into();
             let mask = if method == Method::M3 {
-                Some(physv2a::smask::suggest_heuristic(&scene)?)
+                Some(physv2a_core::smask::suggest_heuristic(&scene)?)
             } else {
                 None
             };
@@ -82,8 +82,8 @@ pub(crate) fn run(a: &GuiArgs) -> Result<()> {
             (scene, p.display().to_string(), base, settings, method, mask)
         }
     };
-    let ws = physv2a::ui::workspace(scene, &base, &src, &settings)?;
+    let ws = physv2a_panel::workspace(scene, &base, &src, &settings)?;
     let port = (a.serve_port != 0).then_some(a.serve_port);
-    physv2a::ui::run(ws, settings, method, mask, a.session_name.clone(), port)?;
+    physv2a_panel::run(ws, settings, method, mask, a.session_name.clone(), port)?;
     Ok(())
 }

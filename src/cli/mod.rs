@@ -6,8 +6,8 @@
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
 mod args;
+mod common;
 mod eval_cmd;
-#[cfg(feature = "gui")]
 mod gui_cmd;
 mod qgmm_cmd;
 mod record_cmd;
@@ -20,15 +20,6 @@ mod smask_cmd;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-
-/// Marks an error as caused by bad input (exit code 2).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub(crate) struct BadInput(pub(crate) String);
-
-pub(crate) fn bad(msg: impl Into<String>) -> anyhow::Error {
-    anyhow::Error::new(BadInput(msg.into()))
-}
 
 #[derive(Parser, Debug)]
 #[command(
@@ -62,8 +53,7 @@ enum Command {
     /// Plan a scene: fusion, reachability gate, score, selection.
     Run(run_cmd::RunArgs),
     /// The debugger panel: inspect every rejection, edit thresholds and S-Mask cells, re-run
-    /// live (feature `gui`).
-    #[cfg(feature = "gui")]
+    /// live.
     Gui(gui_cmd::GuiArgs),
     /// Evaluate every method on seeded trials of the four synthetic tasks (or given scenes);
     /// writes report.md, report.json and SVG figures.
@@ -104,11 +94,22 @@ enum Command {
 
 fn exit_code(err: &anyhow::Error) -> u8 {
     for cause in err.chain() {
-        if cause.downcast_ref::<BadInput>().is_some() {
+        if cause.downcast_ref::<common::BadInput>().is_some() {
             return 2;
         }
-        if let Some(e) = cause.downcast_ref::<physv2a::Error>() {
-            return if e.is_bad_input() { 2 } else { 1 };
+        // The library error types, outermost first (their transparent variants hide the inner
+        // error from the chain). A Rerun failure is never bad input.
+        let bad_input = if let Some(e) = cause.downcast_ref::<physv2a_panel::Error>() {
+            Some(e.is_bad_input())
+        } else if let Some(e) = cause.downcast_ref::<physv2a_record::Error>() {
+            Some(e.is_bad_input())
+        } else {
+            cause
+                .downcast_ref::<physv2a_core::Error>()
+                .map(physv2a_core::Error::is_bad_input)
+        };
+        if let Some(bad) = bad_input {
+            return if bad { 2 } else { 1 };
         }
     }
     1
@@ -143,7 +144,7 @@ fn clean_up_on_signals() {
         .name("signals".into())
         .spawn(move || {
             if let Some(sig) = signals.forever().next() {
-                physv2a::io::remove_in_flight();
+                physv2a_core::io::remove_in_flight();
                 #[allow(clippy::exit)]
                 std::process::exit(128 + sig);
             }
@@ -162,10 +163,10 @@ pub(crate) fn main() -> ExitCode {
         }
     };
     if let Some(n) = cli.threads {
-        if n == 0 || n > physv2a::limits::MAX_THREADS {
+        if n == 0 || n > physv2a_core::limits::MAX_THREADS {
             eprintln!(
                 "error: --threads: {n} is not within 1..={}",
-                physv2a::limits::MAX_THREADS
+                physv2a_core::limits::MAX_THREADS
             );
             return ExitCode::from(2);
         }
@@ -175,19 +176,18 @@ pub(crate) fn main() -> ExitCode {
             .build_global();
     }
     {
-        let mut search = physv2a::robot::collision::mesh_search();
+        let mut search = physv2a_core::robot::collision::mesh_search();
         let mut paths = cli.package_path.clone();
         paths.append(&mut search.package_paths);
         search.package_paths = paths;
         search.skip_missing = cli.skip_missing_meshes;
-        physv2a::robot::collision::set_mesh_search(search);
+        physv2a_core::robot::collision::set_mesh_search(search);
     }
     let result = match cli.command {
         Command::Robot(cmd) => robot_cmd::run(cmd),
         Command::Qgmm(cmd) => qgmm_cmd::run(cmd),
         Command::Run(a) => run_cmd::run(&a),
         Command::Eval(a) => eval_cmd::run(&a),
-        #[cfg(feature = "gui")]
         Command::Gui(a) => gui_cmd::run(&a),
         Command::Demo { viewer } => session_cmd::demo(&viewer),
         Command::Replay {
@@ -207,5 +207,46 @@ pub(crate) fn main() -> ExitCode {
             eprintln!("error: {e:#}");
             ExitCode::from(exit_code(&e))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::exit_code;
+
+    fn bad_input() -> physv2a_core::Error {
+        physv2a_core::Error::invalid("scene.json", "grasps[0]", "not a pose")
+    }
+
+    #[test]
+    fn bad_input_exits_2_and_a_rerun_failure_exits_1_however_it_is_wrapped() {
+        let rerun = || physv2a_record::Error::Rerun {
+            message: "recording: sink closed".into(),
+        };
+        assert_eq!(exit_code(&anyhow::Error::new(bad_input())), 2);
+        assert_eq!(exit_code(&anyhow::Error::new(rerun())), 1);
+        assert_eq!(
+            exit_code(&anyhow::Error::new(
+                physv2a_record::Error::Core(bad_input())
+            )),
+            2
+        );
+        assert_eq!(
+            exit_code(&anyhow::Error::new(physv2a_panel::Error::Record(rerun()))),
+            1
+        );
+        assert_eq!(
+            exit_code(&anyhow::Error::new(physv2a_panel::Error::Core(bad_input()))),
+            2
+        );
+        assert_eq!(
+            exit_code(&anyhow::Error::new(rerun()).context("writing sessions/demo.rrd")),
+            1
+        );
+        assert_eq!(
+            exit_code(&super::common::bad("--q: 3 values for 7 joints")),
+            2
+        );
+        assert_eq!(exit_code(&anyhow::anyhow!("something else")), 1);
     }
 }

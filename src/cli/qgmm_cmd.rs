@@ -6,9 +6,9 @@ use anyhow::{Context as _, Result};
 use clap::Subcommand;
 use serde_json::json;
 
-use super::bad;
-use physv2a::reach::{self, EmOptions, QgmmFile, TrainOptions};
-use physv2a::robot::{Robot, TipChoice};
+use super::common::bad;
+use physv2a_core::reach::{self, EmOptions, QgmmFile, TrainOptions};
+use physv2a_core::robot::{Robot, TipChoice};
 
 #[derive(Subcommand, Debug)]
 pub(crate) enum QgmmCmd {
@@ -76,25 +76,25 @@ pub(crate) fn run(cmd: QgmmCmd) -> Result<()> {
             if !table_z.is_finite() {
                 return Err(bad("--table-z: not finite"));
             }
-            if samples == 0 || samples > physv2a::limits::MAX_QGMM_SAMPLES {
+            if samples == 0 || samples > physv2a_core::limits::MAX_QGMM_SAMPLES {
                 return Err(bad(format!(
                     "--samples: {samples} is not within 1..={}",
-                    physv2a::limits::MAX_QGMM_SAMPLES
+                    physv2a_core::limits::MAX_QGMM_SAMPLES
                 )));
             }
             if components == 0
-                || components > physv2a::limits::MAX_QGMM_COMPONENTS
+                || components > physv2a_core::limits::MAX_QGMM_COMPONENTS
                 || components > samples
             {
                 return Err(bad(format!(
                     "--components: {components} is not within 1..={} (and at most --samples)",
-                    physv2a::limits::MAX_QGMM_COMPONENTS
+                    physv2a_core::limits::MAX_QGMM_COMPONENTS
                 )));
             }
-            if max_iter == 0 || max_iter > physv2a::limits::MAX_IK_ITERS {
+            if max_iter == 0 || max_iter > physv2a_core::limits::MAX_IK_ITERS {
                 return Err(bad(format!(
                     "--max-iter: {max_iter} is not within 1..={}",
-                    physv2a::limits::MAX_IK_ITERS
+                    physv2a_core::limits::MAX_IK_ITERS
                 )));
             }
             if !(0.0..=100.0).contains(&threshold_percentile) {
@@ -133,7 +133,7 @@ pub(crate) fn run(cmd: QgmmCmd) -> Result<()> {
             file.save(&out)?;
             if let Some(p) = save_samples {
                 let text = serde_json::to_string(&rows)?;
-                physv2a::io::write_atomic(&p, text.as_bytes())?;
+                physv2a_core::io::write_atomic(&p, text.as_bytes())?;
             }
             let m = &file.meta;
             println!(
@@ -170,15 +170,15 @@ pub(crate) fn run(cmd: QgmmCmd) -> Result<()> {
         QgmmCmd::Score { model, poses, json } => {
             let (file, gmm) = QgmmFile::load(&model)?;
             let src = poses.display().to_string();
-            let text = physv2a::io::read_text(&poses)?;
+            let text = physv2a_core::io::read_text(&poses)?;
             let rows: Vec<Vec<f64>> = serde_json::from_str(&text).map_err(|e| {
                 bad(format!("{src}: line {} column {}: {e} (expected a JSON array of [x,y,z,qx,qy,qz,qw] rows)", e.line(), e.column()))
             })?;
-            if rows.len() > physv2a::limits::MAX_POSES {
+            if rows.len() > physv2a_core::limits::MAX_POSES {
                 return Err(bad(format!(
                     "{src}: has {} poses, more than the limit of {}",
                     rows.len(),
-                    physv2a::limits::MAX_POSES
+                    physv2a_core::limits::MAX_POSES
                 )));
             }
             let mut ll = Vec::with_capacity(rows.len());
@@ -192,7 +192,7 @@ pub(crate) fn run(cmd: QgmmCmd) -> Result<()> {
                 if let Some(j) = r.iter().position(|v| !v.is_finite()) {
                     return Err(bad(format!("{src}: [{i}][{j}]: {} is not finite", r[j])));
                 }
-                let n = physv2a::math::quat::norm([r[3], r[4], r[5], r[6]]);
+                let n = physv2a_core::math::quat::norm([r[3], r[4], r[5], r[6]]);
                 if (n - 1.0).abs() > 1e-3 {
                     return Err(bad(format!(
                         "{src}: [{i}]: quaternion norm {n:.6} is not 1 (tolerance 1e-3)"

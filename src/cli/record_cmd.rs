@@ -1,21 +1,16 @@
 //! Recording sinks for `run`, `demo` and `replay`, and the session files.
 
 use std::path::Path;
-#[cfg(feature = "rerun")]
 use std::path::PathBuf;
-#[cfg(feature = "rerun")]
 use std::time::Duration;
 
 use anyhow::Result;
-#[cfg(feature = "rerun")]
 use anyhow::{Context as _, bail};
 use clap::Args;
 
-#[cfg(feature = "rerun")]
-use physv2a::plan::Trace;
-#[cfg(feature = "rerun")]
-use physv2a::robot::Robot;
-use physv2a::session::Session;
+use physv2a_core::plan::Trace;
+use physv2a_core::robot::Robot;
+use physv2a_core::session::Session;
 
 /// Viewer options shared by `run`, `demo` and `replay`.
 #[derive(Args, Debug, Clone, Default)]
@@ -38,12 +33,10 @@ pub(crate) struct ViewerArgs {
     pub(crate) spawn: bool,
 }
 
-#[cfg(feature = "rerun")]
-fn robot_spec(trace: &Trace) -> Option<physv2a::robot::RobotSpec> {
+fn robot_spec(trace: &Trace) -> Option<physv2a_core::robot::RobotSpec> {
     Robot::resolve(&trace.robot.origin).ok()
 }
 
-#[cfg(feature = "rerun")]
 /// Writes `path` (atomically) and feeds any live viewer requested.
 pub(crate) fn emit(
     trace: &Trace,
@@ -54,7 +47,7 @@ pub(crate) fn emit(
     let spec = robot_spec(trace);
     if let Some(p) = path {
         let t = std::time::Instant::now();
-        physv2a::record::save_rrd(trace, spec.as_ref(), p, recording_id)?;
+        physv2a_record::save_rrd(trace, spec.as_ref(), p, recording_id)?;
         let size = std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
         eprintln!(
             "recorded {} ({:.1} kB) in {:.0} ms",
@@ -65,9 +58,9 @@ pub(crate) fn emit(
     }
     if let Some(url) = &v.connect {
         check_viewer(url)?;
-        let rec = physv2a::record::builder(trace, recording_id).connect_grpc_opts(url.clone())?;
+        let rec = physv2a_record::builder(trace, recording_id).connect_grpc_opts(url.clone())?;
         rec.set_log_time_enabled(false);
-        physv2a::record::record(&rec, trace, spec.as_ref())?;
+        physv2a_record::record(&rec, trace, spec.as_ref())?;
         rec.flush_with_timeout(Duration::from_secs(5))
             .context("streaming to the viewer")?;
         eprintln!("streamed to {url}");
@@ -78,23 +71,23 @@ pub(crate) fn emit(
                 "warning: --spawn: no `rerun` on PATH (install the viewer: pip install rerun-sdk==0.36.3); the file is written regardless"
             );
         } else {
-            let rec = physv2a::record::builder(trace, recording_id).spawn()?;
+            let rec = physv2a_record::builder(trace, recording_id).spawn()?;
             rec.set_log_time_enabled(false);
-            physv2a::record::record(&rec, trace, spec.as_ref())?;
+            physv2a_record::record(&rec, trace, spec.as_ref())?;
             rec.flush_with_timeout(Duration::from_secs(5))
                 .context("streaming to the spawned viewer")?;
             eprintln!("streamed to the spawned viewer");
         }
     }
     if v.serve {
-        let sink = rerun::grpc_server::GrpcServerSink::new(
+        let sink = physv2a_record::rerun::grpc_server::GrpcServerSink::new(
             "127.0.0.1",
             v.serve_port,
-            rerun::ServerOptions::default(),
+            physv2a_record::rerun::ServerOptions::default(),
         )?;
-        let rec = physv2a::record::builder(trace, recording_id).set_sinks((sink,))?;
+        let rec = physv2a_record::builder(trace, recording_id).set_sinks((sink,))?;
         rec.set_log_time_enabled(false);
-        physv2a::record::record(&rec, trace, spec.as_ref())?;
+        physv2a_record::record(&rec, trace, spec.as_ref())?;
         let _ignored = rec.flush_with_timeout(Duration::from_secs(2));
         eprintln!(
             "serving on rerun+http://127.0.0.1:{}/proxy — open it with `rerun --connect rerun+http://127.0.0.1:{}/proxy`; {}",
@@ -116,7 +109,6 @@ pub(crate) fn emit(
     Ok(())
 }
 
-#[cfg(feature = "rerun")]
 fn which(exe: &str) -> Option<PathBuf> {
     let path = std::env::var_os("PATH")?;
     std::env::split_paths(&path)
@@ -124,14 +116,13 @@ fn which(exe: &str) -> Option<PathBuf> {
         .find(|p| p.is_file())
 }
 
-#[cfg(feature = "rerun")]
 /// A viewer answers when its gRPC port accepts a TCP connection within a second.
 fn check_viewer(url: &str) -> Result<()> {
     let rest = url.split("://").nth(1).unwrap_or(url);
     let hostport = rest.split('/').next().unwrap_or(rest);
     let addrs: Vec<std::net::SocketAddr> = std::net::ToSocketAddrs::to_socket_addrs(hostport)
         .map_err(|e| {
-            super::bad(format!(
+            super::common::bad(format!(
                 "--connect: \"{url}\": cannot resolve {hostport}: {e}"
             ))
         })?
@@ -152,7 +143,7 @@ pub(crate) fn load_session(path: &Path) -> Result<Session> {
     for w in warnings {
         eprintln!("warning: {w}");
     }
-    let rrd = physv2a::session::rrd_path(path);
+    let rrd = physv2a_core::session::rrd_path(path);
     if rrd.exists()
         && let Some(w) = s.verify_rrd(&rrd)
     {
@@ -165,16 +156,15 @@ pub(crate) fn load_session(path: &Path) -> Result<Session> {
 pub(crate) fn save_session_pair(
     path: &Path,
     session: &mut Session,
-    trace_for_rrd: Option<&physv2a::plan::Trace>,
+    trace_for_rrd: Option<&physv2a_core::plan::Trace>,
 ) -> Result<()> {
-    #[cfg(feature = "rerun")]
     if let Some(trace) = trace_for_rrd {
         let rid = session.recording_id();
         let spec = robot_spec(trace);
-        let rrd = physv2a::session::rrd_path(path);
+        let rrd = physv2a_core::session::rrd_path(path);
         let t = std::time::Instant::now();
         session.save_pair(path, Some(&rrd), |p| {
-            physv2a::record::save_rrd(trace, spec.as_ref(), p, &rid)
+            physv2a_record::save_rrd(trace, spec.as_ref(), p, &rid)
         })?;
         let size = std::fs::metadata(&rrd).map(|m| m.len()).unwrap_or(0);
         eprintln!(
@@ -186,6 +176,6 @@ pub(crate) fn save_session_pair(
         return Ok(());
     }
     let _ = trace_for_rrd;
-    session.save_pair(path, None, |_| Ok(()))?;
+    session.save_pair::<physv2a_core::Error>(path, None, |_| Ok(()))?;
     Ok(())
 }

@@ -5,7 +5,7 @@ use clap::{Args, Subcommand};
 use serde_json::json;
 
 use super::args::{parse_n, parse_pose};
-use physv2a::robot::{self, Data, IkOptions, Model, Robot, TipChoice};
+use physv2a_core::robot::{self, Data, IkOptions, Model, Robot, TipChoice};
 
 #[derive(Subcommand, Debug)]
 pub(crate) enum RobotCmd {
@@ -369,16 +369,16 @@ fn info(model: &Model, json: bool) -> Result<()> {
 }
 
 fn collide(model: &Model, q: &str, table_z: f64, json: bool) -> Result<()> {
-    use physv2a::robot::collision::{CollisionSetup, all_distances};
+    use physv2a_core::robot::collision::{CollisionSetup, all_distances};
     if !table_z.is_finite() {
-        return Err(super::bad("--table-z: not finite"));
+        return Err(super::common::bad("--table-z: not finite"));
     }
     let q = q_arg(model, q)?;
     let allowed = model.allowed_collisions();
     let setup = CollisionSetup::new(model, allowed.checked_links(), table_z, 0.0, 0.0);
     let d = all_distances(model, &setup, &q);
     if json {
-        let frames = physv2a::robot::collision::body_frames(model, &q);
+        let frames = physv2a_core::robot::collision::body_frames(model, &q);
         let bodies: Vec<_> = model
             .collision
             .bodies

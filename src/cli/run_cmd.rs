@@ -6,31 +6,9 @@ use anyhow::Result;
 use clap::{Args, ValueEnum};
 use serde_json::json;
 
-use super::bad;
-use physv2a::plan::{self, Method, Planner, Settings, Trace};
-use physv2a::scene::Scene;
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub(crate) enum MethodArg {
-    M0,
-    M1,
-    M2,
-    M3,
-    #[value(name = "no-smask")]
-    NoSmask,
-}
-
-impl From<MethodArg> for Method {
-    fn from(m: MethodArg) -> Self {
-        match m {
-            MethodArg::M0 => Self::M0,
-            MethodArg::M1 => Self::M1,
-            MethodArg::M2 => Self::M2,
-            MethodArg::M3 => Self::M3,
-            MethodArg::NoSmask => Self::NoSmask,
-        }
-    }
-}
+use super::common::{MethodArg, bad, load_settings, plan_scene, resolve_mask};
+use physv2a_core::plan::{self, Settings, Trace};
+use physv2a_core::scene::Scene;
 
 #[derive(Args, Debug)]
 pub(crate) struct RunArgs {
@@ -84,7 +62,7 @@ pub(crate) enum ExportArg {
 
 fn export(
     trace: &Trace,
-    model: &physv2a::robot::Model,
+    model: &physv2a_core::robot::Model,
     kind: ExportArg,
     out: &Path,
     period_ms: f64,
@@ -103,7 +81,7 @@ fn export(
         );
     };
     let n = joints.len();
-    let traj = physv2a::export::JointTrajectory {
+    let traj = physv2a_interop::export::JointTrajectory {
         joint_names: &trace.robot.joint_names,
         times: &trace.times[..n],
         positions: joints,
@@ -111,20 +89,20 @@ fn export(
         prismatic: model
             .joints
             .iter()
-            .map(|j| j.kind == physv2a::robot::JointKind::Prismatic)
+            .map(|j| j.kind == physv2a_core::robot::JointKind::Prismatic)
             .collect(),
     };
     let name = out.display().to_string();
     match kind {
         ExportArg::Ros2 => {
-            let msg = physv2a::export::write_ros2(&traj)?;
+            let msg = physv2a_interop::export::write_ros2(&traj)?;
             let yaml = name.ends_with(".yaml") || name.ends_with(".yml");
             let text = if yaml {
                 msg.to_yaml()
             } else {
                 serde_json::to_string_pretty(&msg)?
             };
-            physv2a::io::write_atomic(out, text.as_bytes())?;
+            physv2a_core::io::write_atomic(out, text.as_bytes())?;
         }
         ExportArg::Csv => {
             let prov = serde_json::json!({"scene": trace.scene_id, "candidate": c.id, "source_id": c.source_id, "robot": trace.robot.origin, "tip": trace.robot.tip, "base_frame": model.root_link, "method": trace.method.as_str()});
@@ -135,59 +113,24 @@ fn export(
                     out.with_extension("csv").display()
                 )));
             }
-            let (csv, sidecar) = physv2a::export::write_csv(&traj, &prov)?;
-            physv2a::io::write_atomic(out, csv.as_bytes())?;
-            physv2a::io::write_atomic(&side, serde_json::to_string_pretty(&sidecar)?.as_bytes())?;
+            let (csv, sidecar) = physv2a_interop::export::write_csv(&traj, &prov)?;
+            physv2a_core::io::write_atomic(out, csv.as_bytes())?;
+            physv2a_core::io::write_atomic(
+                &side,
+                serde_json::to_string_pretty(&sidecar)?.as_bytes(),
+            )?;
         }
         ExportArg::Realman => {
-            let o = physv2a::export::RealmanOptions {
+            let o = physv2a_interop::export::RealmanOptions {
                 period_s: period_ms * 1e-3,
                 ..Default::default()
             };
-            let lines = physv2a::export::write_realman(&traj, &o)?;
-            physv2a::io::write_atomic(out, lines.as_bytes())?;
+            let lines = physv2a_interop::export::write_realman(&traj, &o)?;
+            physv2a_core::io::write_atomic(out, lines.as_bytes())?;
         }
     }
     eprintln!("exported candidate #{} ({} waypoints) to {name}", c.id, n);
     Ok(())
-}
-
-/// Loads settings from a file (or the defaults).
-pub(crate) fn load_settings(path: Option<&Path>) -> Result<Settings> {
-    match path {
-        Some(p) => Ok(Settings::parse(
-            &physv2a::io::read_text(p)?,
-            &p.display().to_string(),
-        )?),
-        None => Ok(Settings::default()),
-    }
-}
-
-/// Plans a loaded scene with `method` and the S-Mask `mask` (m3 without one uses the offline
-/// heuristic provider).
-pub(crate) fn plan_scene(
-    scene: &Scene,
-    scene_src: &str,
-    base_dir: &Path,
-    settings: &Settings,
-    settings_src: &str,
-    method: Method,
-    mask: Option<physv2a::smask::MaskFile>,
-) -> Result<Trace> {
-    let model = scene.robot_model(base_dir, scene_src)?;
-    // Checks an explicit home against the robot, and computes (once per model) the automatic
-    // one outside the gate's time, as the shell below.
-    settings.ik.home.resolve(&model, settings_src)?;
-    let (file, gmm) = plan::load_qgmm_named(&model, settings, settings_src)?;
-    let shell = plan::Shell::sample(&model, settings.workspace.reach_samples, settings.seed);
-    let planner = Planner {
-        model: &model,
-        gmm: &gmm,
-        model_threshold: file.threshold,
-        settings,
-        shell,
-    };
-    Ok(planner.run_with_mask(scene, method, mask)?)
 }
 
 fn fmt_num(v: f64) -> String {
@@ -243,9 +186,9 @@ pub(crate) fn summary_json(t: &Trace) -> serde_json::Value {
     })
 }
 
-/// `refinement` in `run --json` (ARCHITECTURE.md): levels used, per-frame corrections and
-/// bounds, the metrics before and after, and the objective.
-pub(crate) fn refinement_json(r: &physv2a::plan::refine::Refinement) -> serde_json::Value {
+/// `refinement` in `run --json` (docs/ARCHITECTURE.md#json-contracts): levels used, per-frame
+/// corrections and bounds, the metrics before and after, and the objective.
+pub(crate) fn refinement_json(r: &physv2a_core::plan::refine::Refinement) -> serde_json::Value {
     json!({
         "candidate": r.candidate,
         "bounds_from": r.bounds_from,
@@ -419,7 +362,7 @@ pub(crate) fn run(a: &RunArgs) -> Result<()> {
     let mask = a
         .smask
         .as_deref()
-        .map(|spec| super::smask_cmd::resolve_mask(spec, &scene, &a.scene, &settings))
+        .map(|spec| resolve_mask(spec, &scene, &a.scene, &settings))
         .transpose()?;
     let trace = plan_scene(
         &scene,
@@ -431,15 +374,14 @@ pub(crate) fn run(a: &RunArgs) -> Result<()> {
         mask.clone(),
     )?;
     if let Some(p) = &a.trace {
-        physv2a::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
+        physv2a_core::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
     }
     if let (Some(kind), Some(out)) = (a.export, &a.out) {
         let model = scene.robot_model(&base, &src)?;
         export(&trace, &model, kind, out, a.period_ms)?;
     }
-    #[cfg(feature = "rerun")]
     if a.record.is_some() || a.viewer.serve || a.viewer.connect.is_some() || a.viewer.spawn {
-        let mut session = physv2a::session::Session::new(
+        let mut session = physv2a_core::session::Session::new(
             &scene,
             &settings,
             a.method.into(),
@@ -453,12 +395,6 @@ pub(crate) fn run(a: &RunArgs) -> Result<()> {
             &session.recording_id(),
             &a.viewer,
         )?;
-    }
-    #[cfg(not(feature = "rerun"))]
-    if a.record.is_some() {
-        return Err(bad(
-            "--record: this build has no Rerun support (built without the `rerun` feature)",
-        ));
     }
     if let Some(id) = a.candidate {
         let c = trace.candidates.get(id).ok_or_else(|| {

@@ -6,8 +6,8 @@ use anyhow::Result;
 use clap::{Args, Subcommand};
 use serde_json::json;
 
-use super::bad;
-use physv2a::scene::{Scene, synth};
+use super::common::bad;
+use physv2a_core::scene::{Scene, synth};
 
 #[derive(Subcommand, Debug)]
 pub(crate) enum SceneCmd {
@@ -78,7 +78,7 @@ pub(crate) struct ImportArgs {
 }
 
 fn import(a: &ImportArgs) -> Result<()> {
-    use physv2a::scene::import;
+    use physv2a_interop::import;
     if !(a.fps.is_finite() && a.fps > 0.0) {
         return Err(bad(format!(
             "--fps: {} is not a positive frame rate",
@@ -87,7 +87,7 @@ fn import(a: &ImportArgs) -> Result<()> {
     }
     let base_from_cam = import::load_extrinsics(&a.cam_to_base)?;
     let (_names, cam_from_obj) = import::load_ob_in_cam(&a.object_poses)?;
-    let object: Vec<physv2a::math::Pose> =
+    let object: Vec<physv2a_core::math::Pose> =
         cam_from_obj.iter().map(|p| base_from_cam.mul(p)).collect();
     let (grasps, default_frame) = match (&a.graspgen, &a.graspnet, &a.contact_graspnet) {
         (Some(p), None, None) => (import::load_graspgen_yaml(p, a.gripper_depth)?, "object"),
@@ -109,7 +109,7 @@ fn import(a: &ImportArgs) -> Result<()> {
         )));
     }
     // Canonical grasps at frame 0 in the base frame.
-    let to_base = |g: &physv2a::math::Pose| -> Result<physv2a::math::Pose> {
+    let to_base = |g: &physv2a_core::math::Pose| -> Result<physv2a_core::math::Pose> {
         Ok(match frame {
             "object" => object[0].mul(g),
             "camera" => object[0].mul(&cam_from_obj[k].inverse()).mul(g),
@@ -122,8 +122,8 @@ fn import(a: &ImportArgs) -> Result<()> {
     };
     let mut gfiles = Vec::with_capacity(grasps.len());
     for g in &grasps {
-        gfiles.push(physv2a::scene::GraspFile {
-            pose: physv2a::scene::PoseFile::from_pose(&to_base(&g.pose)?),
+        gfiles.push(physv2a_core::scene::GraspFile {
+            pose: physv2a_core::scene::PoseFile::from_pose(&to_base(&g.pose)?),
             confidence: g.confidence,
             width_m: g.width_m,
             source_id: Some(g.source_id.clone()),
@@ -131,15 +131,15 @@ fn import(a: &ImportArgs) -> Result<()> {
     }
     // The robot: a shipped name, or a URDF file (stored as an absolute path, since the scene
     // may be read from another directory).
-    let robot_file = if physv2a::robot::SHIPPED_NAMES.contains(&a.robot.as_str()) {
-        physv2a::scene::RobotFile {
+    let robot_file = if physv2a_core::robot::SHIPPED_NAMES.contains(&a.robot.as_str()) {
+        physv2a_core::scene::RobotFile {
             name: Some(a.robot.clone()),
             ..Default::default()
         }
     } else if Path::new(&a.robot).is_file() {
         let abs = std::fs::canonicalize(&a.robot)
             .map_err(|e| bad(format!("--robot: {}: {e}", a.robot)))?;
-        physv2a::scene::RobotFile {
+        physv2a_core::scene::RobotFile {
             urdf: Some(abs.display().to_string()),
             ..Default::default()
         }
@@ -147,11 +147,11 @@ fn import(a: &ImportArgs) -> Result<()> {
         return Err(bad(format!(
             "--robot: \"{}\" is neither a shipped robot ({}) nor a URDF file",
             a.robot,
-            physv2a::robot::SHIPPED_NAMES.join(", ")
+            physv2a_core::robot::SHIPPED_NAMES.join(", ")
         )));
     };
-    let file = physv2a::scene::SceneFile {
-        schema_version: physv2a::scene::SCHEMA_VERSION,
+    let file = physv2a_core::scene::SceneFile {
+        schema_version: physv2a_core::scene::SCHEMA_VERSION,
         id: a.out.file_stem().map(|s| s.to_string_lossy().into_owned()),
         robot: robot_file,
         table_z: 0.0,
@@ -159,13 +159,13 @@ fn import(a: &ImportArgs) -> Result<()> {
         trajectory: object
             .iter()
             .enumerate()
-            .map(|(i, p)| physv2a::scene::TrajectoryFrameFile {
+            .map(|(i, p)| physv2a_core::scene::TrajectoryFrameFile {
                 t: i as f64 / a.fps,
-                pose: physv2a::scene::PoseFile::from_pose(p),
+                pose: physv2a_core::scene::PoseFile::from_pose(p),
             })
             .collect(),
         grasps: gfiles,
-        task: physv2a::scene::TaskFile {
+        task: physv2a_core::scene::TaskFile {
             instruction: a.instruction.clone(),
             ..Default::default()
         },
@@ -174,7 +174,7 @@ fn import(a: &ImportArgs) -> Result<()> {
     let out_src = a.out.display().to_string();
     let scene = Scene::from_file(file.clone(), &out_src, "imported")?;
     scene.robot_model(Path::new("."), &out_src)?;
-    physv2a::io::write_atomic(&a.out, serde_json::to_string_pretty(&file)?.as_bytes())?;
+    physv2a_core::io::write_atomic(&a.out, serde_json::to_string_pretty(&file)?.as_bytes())?;
     println!(
         "wrote {} ({} frames, {} grasps in the {frame} frame)",
         a.out.display(),
@@ -224,7 +224,7 @@ pub(crate) fn scene(cmd: SceneCmd) -> Result<()> {
                     synth::TASKS.join(", ")
                 ))
             })?;
-            physv2a::io::write_atomic(&out, serde_json::to_string_pretty(&f)?.as_bytes())?;
+            physv2a_core::io::write_atomic(&out, serde_json::to_string_pretty(&f)?.as_bytes())?;
             println!(
                 "wrote {} ({} frames, {} grasps)",
                 out.display(),

@@ -4,10 +4,11 @@ use std::path::Path;
 
 use anyhow::{Context as _, Result};
 
-use physv2a::plan::{Method, Settings};
-use physv2a::scene::Scene;
+use physv2a_core::plan::{Method, Settings};
+use physv2a_core::scene::Scene;
 
-use super::run_cmd::{plan_scene, print_human, summary_json};
+use super::common::plan_scene;
+use super::run_cmd::{print_human, summary_json};
 
 /// The shipped demo scene.
 pub(crate) const DEMO_SCENE: &str = include_str!("../../assets/scenes/demo.json");
@@ -18,7 +19,7 @@ pub(crate) fn demo(viewer: &super::record_cmd::ViewerArgs) -> Result<()> {
         Scene::parse(DEMO_SCENE, "assets/scenes/demo.json").context("the shipped demo scene")?;
     let settings = Settings::default();
     // The full pipeline (M3) with the heuristic S-Mask (offline, deterministic).
-    let mask = physv2a::smask::suggest_heuristic(&scene)?;
+    let mask = physv2a_core::smask::suggest_heuristic(&scene)?;
     let trace = plan_scene(
         &scene,
         "assets/scenes/demo.json",
@@ -29,8 +30,12 @@ pub(crate) fn demo(viewer: &super::record_cmd::ViewerArgs) -> Result<()> {
         Some(mask.clone()),
     )?;
     print_human(&trace);
-    let mut session =
-        physv2a::session::Session::new(&scene, &settings, Method::M3, trace.timings_ms.clone());
+    let mut session = physv2a_core::session::Session::new(
+        &scene,
+        &settings,
+        Method::M3,
+        trace.timings_ms.clone(),
+    );
     session.mask = Some(mask);
     let dir = Path::new("sessions");
     super::record_cmd::save_session_pair(
@@ -38,10 +43,7 @@ pub(crate) fn demo(viewer: &super::record_cmd::ViewerArgs) -> Result<()> {
         &mut session,
         Some(&trace),
     )?;
-    #[cfg(feature = "rerun")]
     super::record_cmd::emit(&trace, None, &session.recording_id(), viewer)?;
-    #[cfg(not(feature = "rerun"))]
-    let _ = viewer;
     println!("session: {}", dir.join("demo.session.json").display());
     Ok(())
 }
@@ -69,9 +71,8 @@ pub(crate) fn replay(
         session.mask.clone(),
     )?;
     if let Some(p) = trace_out {
-        physv2a::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
+        physv2a_core::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
     }
-    #[cfg(feature = "rerun")]
     {
         // Record the original run's timings so the replayed .rrd equals the original.
         let mut recorded = trace.clone();
@@ -79,13 +80,6 @@ pub(crate) fn replay(
             recorded.timings_ms = session.timings_ms.clone();
         }
         super::record_cmd::emit(&recorded, record, &session.recording_id(), viewer)?;
-    }
-    #[cfg(not(feature = "rerun"))]
-    {
-        let _ = viewer;
-        if record.is_some() {
-            return Err(super::bad("--record: this build has no Rerun support"));
-        }
     }
     if json {
         println!("{}", serde_json::to_string(&summary_json(&trace))?);

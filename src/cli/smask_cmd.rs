@@ -5,9 +5,9 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use clap::{Subcommand, ValueEnum};
 
-use super::bad;
-use physv2a::scene::Scene;
-use physv2a::smask::{self, AXES, MaskFile, Phase, PhaseMask};
+use super::common::{bad, load_settings};
+use physv2a_core::scene::Scene;
+use physv2a_core::smask::{self, AXES, MaskFile, Phase, PhaseMask};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub(crate) enum ProviderArg {
@@ -110,35 +110,6 @@ fn print_provenance(f: &MaskFile) {
     }
 }
 
-/// The mask for `run --smask SPEC`: `heuristic`, `vlm`, or a mask file (validated for the
-/// scene, its violations corrected and reported).
-pub(crate) fn resolve_mask(
-    spec: &str,
-    scene: &Scene,
-    scene_path: &Path,
-    settings: &physv2a::plan::Settings,
-) -> Result<MaskFile> {
-    Ok(match spec {
-        "heuristic" => smask::suggest_heuristic(scene)?,
-        "vlm" => smask::suggest_vlm(
-            scene,
-            &scene_path.display().to_string(),
-            scene_path.parent().unwrap_or(Path::new(".")),
-            settings,
-            0,
-        )?,
-        file => {
-            let p = Path::new(file);
-            if !p.is_file() {
-                return Err(bad(format!(
-                    "--smask: \"{file}\" is neither heuristic, vlm nor a mask file"
-                )));
-            }
-            smask::from_labels(scene, &MaskFile::load(p)?, file)?
-        }
-    })
-}
-
 fn load_scene(p: &Path) -> Result<Scene> {
     Ok(Scene::load(p)?)
 }
@@ -154,14 +125,14 @@ pub(crate) fn run(cmd: SmaskCmd) -> Result<()> {
             out,
         } => {
             let sc = load_scene(&scene)?;
-            let settings = super::run_cmd::load_settings(settings.as_deref())?;
+            let settings = load_settings(settings.as_deref())?;
             let provider = provider.unwrap_or(match settings.smask.provider {
-                physv2a::plan::settings::ProviderChoice::Heuristic => ProviderArg::Heuristic,
-                physv2a::plan::settings::ProviderChoice::Vlm => ProviderArg::Vlm,
+                physv2a_core::plan::settings::ProviderChoice::Heuristic => ProviderArg::Heuristic,
+                physv2a_core::plan::settings::ProviderChoice::Vlm => ProviderArg::Vlm,
             });
             let f = match (provider, labels) {
                 (ProviderArg::Heuristic, None) => smask::suggest_heuristic(&sc)?,
-                (ProviderArg::Vlm, None) => smask::suggest_vlm(
+                (ProviderArg::Vlm, None) => physv2a_vlm::suggest_vlm(
                     &sc,
                     &scene.display().to_string(),
                     scene.parent().unwrap_or(Path::new(".")),
@@ -183,7 +154,7 @@ pub(crate) fn run(cmd: SmaskCmd) -> Result<()> {
             if let Some(r) = run {
                 f.run = r;
             }
-            physv2a::io::write_atomic(&out, serde_json::to_string_pretty(&f)?.as_bytes())?;
+            physv2a_core::io::write_atomic(&out, serde_json::to_string_pretty(&f)?.as_bytes())?;
             print_provenance(&f);
             println!("wrote {}", out.display());
             Ok(())
@@ -194,9 +165,9 @@ pub(crate) fn run(cmd: SmaskCmd) -> Result<()> {
             json,
         } => {
             let sc = load_scene(&scene)?;
-            let settings = super::run_cmd::load_settings(settings.as_deref())?;
+            let settings = load_settings(settings.as_deref())?;
             let a = smask::analyse(&sc);
-            let p = smask::prompt::build(
+            let p = physv2a_vlm::prompt::build(
                 &sc,
                 &scene.display().to_string(),
                 scene.parent().unwrap_or(Path::new(".")),
@@ -205,12 +176,12 @@ pub(crate) fn run(cmd: SmaskCmd) -> Result<()> {
             )?;
             if json {
                 let vs = &settings.smask.vlm;
-                let body = smask::prompt::request_body(
+                let body = physv2a_vlm::prompt::request_body(
                     &p,
                     &vs.model,
                     vs.temperature,
                     vs.seed,
-                    smask::prompt::OutputFormat::JsonSchema,
+                    physv2a_vlm::prompt::OutputFormat::JsonSchema,
                 );
                 println!("{}", serde_json::to_string_pretty(&body)?);
             } else {

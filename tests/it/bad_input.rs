@@ -382,7 +382,7 @@ fn sessions_are_pairs_and_replay_refuses_what_it_cannot_trust() {
     let (mut a, mut b) = (spawn(), spawn());
     assert!(a.wait().unwrap().success() && b.wait().unwrap().success());
     let sp = d.join("sessions/demo.session.json");
-    let (session, _) = physv2a::session::Session::load(&sp).unwrap();
+    let (session, _) = physv2a_core::session::Session::load(&sp).unwrap();
     assert_eq!(session.verify_rrd(&d.join("sessions/demo.rrd")), None);
     no_temp_files(&d.join("sessions"));
     let (code, _, err) = run_in(d, &["replay", "sessions/demo.session.json"]);
@@ -416,7 +416,6 @@ fn sessions_are_pairs_and_replay_refuses_what_it_cannot_trust() {
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("0.0.1"), "{err}");
     // A recording that is not the session's (only builds with Rerun write one).
-    #[cfg(feature = "rerun")]
     {
         std::fs::write(d.join("sessions/demo.rrd"), b"not a recording").unwrap();
         let (code, _, err) = run_in(d, &["replay", "sessions/demo.session.json"]);
@@ -462,15 +461,16 @@ fn sigterm_leaves_no_temporary_files() {
 #[test]
 fn temp_and_lock_files_are_removed_on_request() {
     let dir = tempfile::tempdir().unwrap();
-    let t = physv2a::io::TempGuard::beside(&dir.path().join("a.json"));
+    let t = physv2a_core::io::TempGuard::beside(&dir.path().join("a.json"));
     std::fs::write(t.path(), b"partial").unwrap();
     let lock =
-        physv2a::io::FileLock::acquire(&dir.path().join("x.lock"), Duration::from_secs(1)).unwrap();
-    physv2a::io::remove_in_flight();
+        physv2a_core::io::FileLock::acquire(&dir.path().join("x.lock"), Duration::from_secs(1))
+            .unwrap();
+    physv2a_core::io::remove_in_flight();
     no_temp_files(dir.path());
     drop((t, lock));
     // A lock whose owner is gone is taken over.
     write(dir.path(), "y.lock", "4294967");
-    let l = physv2a::io::FileLock::acquire(&dir.path().join("y.lock"), Duration::from_secs(1));
+    let l = physv2a_core::io::FileLock::acquire(&dir.path().join("y.lock"), Duration::from_secs(1));
     assert!(l.is_ok());
 }

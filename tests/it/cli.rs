@@ -1,6 +1,5 @@
 //! The command-line contract: JSON keys, exit codes, error messages.
 
-#[cfg(feature = "rerun")]
 use std::process::Command;
 
 use crate::common::{asset, run};
@@ -409,7 +408,6 @@ fn demo_scene_and_validate() {
     assert_eq!(code, 2, "{err}");
 }
 
-#[cfg(feature = "rerun")]
 #[test]
 fn demo_writes_a_session_that_replays() {
     let dir = tempfile::tempdir().unwrap();
@@ -482,7 +480,7 @@ fn run_exports_the_selected_trajectory() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{err}");
-    let msg: physv2a::export::Ros2Trajectory =
+    let msg: physv2a_interop::export::Ros2Trajectory =
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     let selected = json(&["run", &asset("scenes/demo.json"), "--json"])["selected"]
         .as_u64()

@@ -1,9 +1,9 @@
 //! `physv2a eval` and the execution model (issue 12): deterministic for a seed on any number of
 //! threads, the paper's table keys, success nesting, and the refined trajectory exported.
 
-use physv2a::eval::{self, EvalConfig};
-use physv2a::plan::{Method, Settings};
-use physv2a::scene::Scene;
+use physv2a_core::eval::{self, EvalConfig};
+use physv2a_core::plan::{Method, Settings};
+use physv2a_core::scene::Scene;
 
 use crate::common::{asset, run};
 
@@ -185,7 +185,8 @@ fn run_m3_exports_the_refined_joint_trajectory() {
             .collect();
         assert_eq!(r, &q);
     }
-    // And the JSON summary carries the refinement in ARCHITECTURE.md's shape.
+    // And the JSON summary carries the refinement in its documented shape
+    // (docs/ARCHITECTURE.md#json-contracts).
     let (code, stdout, _) = run(&[
         "run",
         &asset("scenes/tray.json"),
@@ -228,7 +229,7 @@ fn the_execution_model_fails_where_it_should() {
     let mut trials = eval::synthetic_trials(&tasks, 1, 11).unwrap();
     let s = Settings::default();
     let scene = trials.remove(0).scene;
-    let t = crate::refine::plan_mask(&scene, &s, Method::M2, None);
+    let t = crate::common::plan_mask(&scene, &s, Method::M2, None);
     let model = scene
         .robot_model(std::path::Path::new("."), "test")
         .unwrap();
@@ -260,8 +261,11 @@ fn the_execution_model_fails_where_it_should() {
     let mut below = scene.clone();
     let id = t.selected.unwrap();
     let g = &mut below.grasps[id].pose;
-    g.rot =
-        physv2a::math::so3::exp(&physv2a::math::Vec3::new(std::f64::consts::PI, 0.0, 0.0)) * g.rot;
+    g.rot = physv2a_core::math::so3::exp(&physv2a_core::math::Vec3::new(
+        std::f64::consts::PI,
+        0.0,
+        0.0,
+    )) * g.rot;
     if g.rot[(2, 2)] > 0.3 {
         let o = eval::execution::execute(&below, &model, &t, 1);
         assert!(!o.grasp && !o.exec && !o.task);
@@ -272,7 +276,7 @@ fn the_execution_model_fails_where_it_should() {
 
 #[test]
 fn synthetic_scenes_are_schema_2_and_version_1_still_reads() {
-    let f = physv2a::scene::synth::generate("book", 1).unwrap();
+    let f = physv2a_core::scene::synth::generate("book", 1).unwrap();
     assert_eq!(f.schema_version, 2);
     assert!(f.object.is_some());
     assert!(f.task.target.as_ref().unwrap().region.is_some());

@@ -1,7 +1,7 @@
 //! Exporters: ROS 2 JointTrajectory round trip, CSV + sidecar, RealMan checks, refusals naming
 //! the waypoint and joint.
 
-use physv2a::export::{self, JointTrajectory, RealmanOptions, Ros2Trajectory};
+use physv2a_interop::export::{self, JointTrajectory, RealmanOptions, Ros2Trajectory};
 
 fn names() -> Vec<String> {
     (1..=7).map(|i| format!("joint_{i}")).collect()

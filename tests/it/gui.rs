@@ -9,18 +9,18 @@ use std::time::{Duration, Instant};
 use eframe::egui;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
-use physv2a::plan::{Method, Settings};
-use physv2a::scene::Scene;
-use physv2a::ui::{EditState, PanelApp};
+use physv2a_core::plan::{Method, Settings};
+use physv2a_core::scene::Scene;
+use physv2a_panel::{EditState, PanelApp};
 
 use crate::common::asset;
 
 fn app(method: Method) -> PanelApp {
     let path = asset("scenes/tray.json");
     let scene = Scene::load(std::path::Path::new(&path)).unwrap();
-    let mask = physv2a::smask::suggest_heuristic(&scene).unwrap();
+    let mask = physv2a_core::smask::suggest_heuristic(&scene).unwrap();
     let settings = Settings::default();
-    let ws = physv2a::ui::workspace(scene, std::path::Path::new("."), &path, &settings).unwrap();
+    let ws = physv2a_panel::workspace(scene, std::path::Path::new("."), &path, &settings).unwrap();
     let edit = EditState {
         settings,
         method,
@@ -82,7 +82,7 @@ fn the_panel_plans_edits_rerun_undo_and_renders() {
     settle(&mut h);
     let second = h.state().trace.clone().unwrap();
     let survivors =
-        |t: &physv2a::plan::Trace| t.candidates.iter().filter(|c| c.verdict.passed()).count();
+        |t: &physv2a_core::plan::Trace| t.candidates.iter().filter(|c| c.verdict.passed()).count();
     assert!(
         survivors(&second) < survivors(&first),
         "{} vs {}",
@@ -99,7 +99,7 @@ fn the_panel_plans_edits_rerun_undo_and_renders() {
     h.state_mut().selected = d.changed.first().map(|c| c.0);
     h.run_steps(3);
     snapshot(&mut h, "panel_tray_strict_sigma");
-    h.state_mut().plot = physv2a::ui::app::PlotKind::Map;
+    h.state_mut().plot = physv2a_panel::app::PlotKind::Map;
     h.run_steps(3);
     snapshot(&mut h, "panel_singularity_map");
 
@@ -149,7 +149,7 @@ fn mask_cells_edit_through_the_grid_and_the_help_opens() {
     let r = t.refinement.as_ref().unwrap();
     let split = &t.smask.as_ref().unwrap().split;
     for f in &r.frames {
-        if split.phase_of(f.frame) == physv2a::smask::Phase::TargetArrival {
+        if split.phase_of(f.frame) == physv2a_core::smask::Phase::TargetArrival {
             assert_eq!(f.delta_xi, [0.0; 6], "frame {}", f.frame);
         }
     }
@@ -163,7 +163,6 @@ fn mask_cells_edit_through_the_grid_and_the_help_opens() {
     snapshot(&mut h, "panel_help");
 }
 
-#[cfg(feature = "rerun")]
 #[test]
 fn each_rerun_is_served_live_to_a_viewer() {
     // A free port, then the panel's link on it.
@@ -173,7 +172,7 @@ fn each_rerun_is_served_live_to_a_viewer() {
         .unwrap()
         .port();
     let mut a = app(Method::M2);
-    a.live = Some(physv2a::ui::live::LiveLink::new(
+    a.live = Some(physv2a_panel::live::LiveLink::new(
         port,
         "gui-live-test".into(),
     ));
@@ -202,7 +201,7 @@ fn each_rerun_is_served_live_to_a_viewer() {
 
 #[test]
 fn the_annotator_labels_by_keyboard_saves_and_compares() {
-    use physv2a::ui::annotate::{Annotator, mask_path};
+    use physv2a_panel::annotate::{Annotator, mask_path};
     let dir = std::env::temp_dir().join(format!("physv2a-annotate-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -274,9 +273,9 @@ fn the_annotator_labels_by_keyboard_saves_and_compares() {
     h.get_by_label("Save (Ctrl+S)").click();
     h.run_steps(2);
     let id = h.state().current().scene.id.clone();
-    let saved = physv2a::smask::MaskFile::load(&mask_path(&dir, &id, "alice")).unwrap();
+    let saved = physv2a_core::smask::MaskFile::load(&mask_path(&dir, &id, "alice")).unwrap();
     assert_eq!(saved.annotator.as_deref(), Some("alice"));
-    assert_eq!(saved.provider, physv2a::smask::Provider::Annotator);
+    assert_eq!(saved.provider, physv2a_core::smask::Provider::Annotator);
     assert!(saved.phases.to_rows().iter().flatten().all(|v| *v == 0.8));
     let rep = h.state().agreement().expect("agreement once labelled");
     assert_eq!(
@@ -300,7 +299,7 @@ fn the_annotator_labels_by_keyboard_saves_and_compares() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-fn snapshot_annotator(h: &mut Harness<'_, physv2a::ui::annotate::Annotator>) {
+fn snapshot_annotator(h: &mut Harness<'_, physv2a_panel::annotate::Annotator>) {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("screenshots_offscreen");
     h.snapshot_options(
         "annotator",
@@ -326,23 +325,23 @@ fn the_view_state_is_remembered_between_sessions() {
     assert!(prefs.is_file(), "written when the view changed");
     let mut b = app(Method::M2);
     b.remember_view(prefs.clone());
-    assert_eq!(b.filter, physv2a::ui::app::VerdictFilter::Rejected);
-    assert_eq!(b.plot, physv2a::ui::app::PlotKind::Clearance);
+    assert_eq!(b.filter, physv2a_panel::app::VerdictFilter::Rejected);
+    assert_eq!(b.plot, physv2a_panel::app::PlotKind::Clearance);
     // The annotator's suggestion toggle lives in the same file and keeps the panel's keys.
     let mut an =
-        physv2a::ui::annotate::Annotator::open(std::path::Path::new(&asset("scenes")), "carol")
+        physv2a_panel::annotate::Annotator::open(std::path::Path::new(&asset("scenes")), "carol")
             .unwrap();
     an.remember_view(prefs.clone());
     assert!(!an.reveal);
-    let p = physv2a::ui::prefs::UiPrefs {
+    let p = physv2a_panel::prefs::UiPrefs {
         show_suggestion: true,
-        ..physv2a::ui::prefs::UiPrefs::load(&prefs)
+        ..physv2a_panel::prefs::UiPrefs::load(&prefs)
     };
     p.save(&prefs).unwrap();
     an.remember_view(prefs.clone());
     assert!(an.reveal);
     assert_eq!(
-        physv2a::ui::prefs::UiPrefs::load(&prefs).filter,
-        physv2a::ui::app::VerdictFilter::Rejected
+        physv2a_panel::prefs::UiPrefs::load(&prefs).filter,
+        physv2a_panel::app::VerdictFilter::Rejected
     );
 }

@@ -4,9 +4,9 @@
 
 use std::process::Command;
 
-use physv2a::math::{Mat3, Pose, Vec3, so3};
-use physv2a::plan::{Method, Settings};
-use physv2a::scene::Scene;
+use physv2a_core::math::{Mat3, Pose, Vec3, so3};
+use physv2a_core::plan::{Method, Settings};
+use physv2a_core::scene::Scene;
 
 fn rows(p: &Pose) -> String {
     let m = p.to_rows();
@@ -78,7 +78,7 @@ fn graspgen_import_keeps_jaw_axis_depth_and_reachability() {
         "/assets/scenes/demo.json"
     )))
     .unwrap();
-    let t = crate::plan::plan_with(&demo, &Settings::default(), Method::M2);
+    let t = crate::common::plan_with(&demo, &Settings::default(), Method::M2);
     let sel = t.selected.unwrap();
     let dir = tempfile::tempdir().unwrap();
     write_object_poses(dir.path(), &demo);
@@ -135,7 +135,7 @@ fn graspgen_import_keeps_jaw_axis_depth_and_reachability() {
         "approach axis"
     );
     // Reachable before, reachable after.
-    let t2 = crate::plan::plan_with(&imported, &Settings::default(), Method::M2);
+    let t2 = crate::common::plan_with(&imported, &Settings::default(), Method::M2);
     assert!(
         t2.candidates[0].verdict.passed(),
         "{:?}",
@@ -265,7 +265,7 @@ fn bad_upstream_files_are_named() {
 #[test]
 fn contact_graspnet_unsegmented_npz_reads_and_segmented_is_refused() {
     let fx = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/it/fixtures"));
-    let got = physv2a::scene::import::load_contact_graspnet_npz(&fx.join("cgn_full.npz")).unwrap();
+    let got = physv2a_interop::import::load_contact_graspnet_npz(&fx.join("cgn_full.npz")).unwrap();
     let want: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(fx.join("cgn_expected.json")).unwrap())
             .unwrap();
@@ -286,7 +286,7 @@ fn contact_graspnet_unsegmented_npz_reads_and_segmented_is_refused() {
         }
         assert!((g.confidence - w["confidence"].as_f64().unwrap()).abs() < 1e-7);
     }
-    let e = physv2a::scene::import::load_contact_graspnet_npz(&fx.join("cgn_segmented.npz"))
+    let e = physv2a_interop::import::load_contact_graspnet_npz(&fx.join("cgn_segmented.npz"))
         .unwrap_err()
         .to_string();
     assert!(
@@ -327,7 +327,7 @@ fn contact_graspnet_through_the_cli() {
     let s = Scene::load(&out).unwrap();
     assert_eq!(s.grasps.len(), 2);
     // Camera-frame grasps: G_base(0) = T_base_obj(0) · T_cam_obj(0)⁻¹ · G_cam = T_base_cam · G_cam.
-    let g = physv2a::scene::import::load_contact_graspnet_npz(std::path::Path::new(fx)).unwrap();
+    let g = physv2a_interop::import::load_contact_graspnet_npz(std::path::Path::new(fx)).unwrap();
     let want = base_from_cam().mul(&g[0].pose);
     assert!((s.grasps[0].pose.pos - want.pos).norm() < 1e-9);
 }

@@ -17,19 +17,12 @@ mod collision;
 mod common;
 mod eval;
 mod export;
-mod gate_ik;
-#[cfg(feature = "gui")]
+mod golden;
 mod gui;
 mod import;
-mod kinematics;
 mod mutation;
-mod plan;
-mod qgmm;
-#[cfg(feature = "rerun")]
 mod record;
+#[path = "../core/reference.rs"]
 mod reference;
-mod refine;
-mod scene;
 mod smask;
-mod urdf_errors;
 mod vlm;

@@ -115,34 +115,34 @@ fn mutated_inputs_never_panic() {
     let scene_text = serde_json::to_string_pretty(&scene).unwrap();
     let mut total = 0;
     total += fuzz("scene", 1, budget, &scene_text, |t| {
-        if let Ok(s) = physv2a::scene::Scene::parse(t, "m.json") {
+        if let Ok(s) = physv2a_core::scene::Scene::parse(t, "m.json") {
             let _ = s.robot_model(std::path::Path::new("."), "m.json");
         }
     });
-    let settings = serde_json::to_string_pretty(&physv2a::plan::Settings::default()).unwrap();
+    let settings = serde_json::to_string_pretty(&physv2a_core::plan::Settings::default()).unwrap();
     total += fuzz("settings", 2, budget, &settings, |t| {
-        let _ = physv2a::plan::Settings::parse(t, "s.json");
+        let _ = physv2a_core::plan::Settings::parse(t, "s.json");
     });
     total += fuzz("urdf", 3, budget, &asset("robots/rm75.urdf"), |t| {
-        let _ = physv2a::robot::model_from_urdf_str(t, "m.urdf", &Default::default());
+        let _ = physv2a_core::robot::model_from_urdf_str(t, "m.urdf", &Default::default());
     });
-    let s = physv2a::scene::Scene::parse(&scene_text, "peg.json").unwrap();
-    let session = physv2a::session::Session::new(
+    let s = physv2a_core::scene::Scene::parse(&scene_text, "peg.json").unwrap();
+    let session = physv2a_core::session::Session::new(
         &s,
-        &physv2a::plan::Settings::default(),
-        physv2a::plan::Method::M2,
+        &physv2a_core::plan::Settings::default(),
+        physv2a_core::plan::Method::M2,
         Default::default(),
     );
     let session_text = serde_json::to_string_pretty(&session).unwrap();
     total += fuzz("session", 4, budget, &session_text, |t| {
-        let _ = physv2a::session::Session::parse(t, "x.session.json");
+        let _ = physv2a_core::session::Session::parse(t, "x.session.json");
     });
-    let mask = physv2a::smask::suggest_heuristic(&s).unwrap();
+    let mask = physv2a_core::smask::suggest_heuristic(&s).unwrap();
     let mask_text = serde_json::to_string_pretty(&mask).unwrap();
     total += fuzz("mask", 6, budget, &mask_text, |t| {
-        if let Ok(m) = physv2a::smask::MaskFile::parse(t, "m.json") {
-            let _ = physv2a::smask::from_labels(&s, &m, "m.json");
-            let _ = physv2a::smask::agree::agree(&[m]);
+        if let Ok(m) = physv2a_core::smask::MaskFile::parse(t, "m.json") {
+            let _ = physv2a_core::smask::from_labels(&s, &m, "m.json");
+            let _ = physv2a_core::smask::agree::agree(&[m]);
         }
     });
     let reply = format!(
@@ -150,13 +150,13 @@ fn mutated_inputs_never_panic() {
         serde_json::json!({"phases": mask.phases, "reasons": {}, "relaxation_budget": "x"})
     );
     total += fuzz("vlm reply", 7, budget, &reply, |t| {
-        let _ = physv2a::smask::vlm::parse_reply(t, "http://127.0.0.1/v1/chat/completions");
+        let _ = physv2a_vlm::client::parse_reply(t, "http://127.0.0.1/v1/chat/completions");
     });
     let q = asset("qgmm/panda.json");
     // The model file is large: mutate its head (keys, meta, first parameters).
     let head: String = q.chars().take(6000).collect();
     total += fuzz("qgmm", 5, budget, &head, |t| {
-        let _ = physv2a::reach::QgmmFile::parse(t, "q.json");
+        let _ = physv2a_core::reach::QgmmFile::parse(t, "q.json");
     });
     assert!(total > 200, "only {total} mutations ran");
 }

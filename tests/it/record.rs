@@ -3,9 +3,9 @@
 
 use std::collections::BTreeMap;
 
-use physv2a::plan::{Method, Settings, Verdict};
-use physv2a::robot::Robot;
-use physv2a::scene::Scene;
+use physv2a_core::plan::{Method, Settings, Verdict};
+use physv2a_core::robot::Robot;
+use physv2a_core::scene::Scene;
 
 #[derive(Debug, Default, Clone, PartialEq)]
 struct EntityStats {
@@ -36,10 +36,10 @@ fn decode(path: &std::path::Path) -> BTreeMap<String, EntityStats> {
     out
 }
 
-fn demo_trace() -> (Scene, physv2a::plan::Trace) {
+fn demo_trace() -> (Scene, physv2a_core::plan::Trace) {
     let path = format!("{}/assets/scenes/demo.json", env!("CARGO_MANIFEST_DIR"));
     let scene = Scene::load(std::path::Path::new(&path)).unwrap();
-    let t = crate::plan::plan_with(&scene, &Settings::default(), Method::M2);
+    let t = crate::common::plan_with(&scene, &Settings::default(), Method::M2);
     (scene, t)
 }
 
@@ -49,11 +49,11 @@ fn demo_recording_holds_every_item_of_the_trace() {
     let spec = Robot::resolve(&t.robot.origin).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("demo.rrd");
-    physv2a::record::save_rrd(
+    physv2a_record::save_rrd(
         &t,
         Some(&spec),
         &p,
-        &physv2a::record::recording_id_for("test"),
+        &physv2a_record::recording_id_for("test"),
     )
     .unwrap();
     let stats = decode(&p);
@@ -129,9 +129,9 @@ fn replay_gives_the_same_recording_content() {
     let spec = Robot::resolve("rm75").unwrap();
     let dir = tempfile::tempdir().unwrap();
     let (a, b) = (dir.path().join("a.rrd"), dir.path().join("b.rrd"));
-    let id = physv2a::record::recording_id_for("session");
-    physv2a::record::save_rrd(&t1.without_timings(), Some(&spec), &a, &id).unwrap();
-    physv2a::record::save_rrd(&t2.without_timings(), Some(&spec), &b, &id).unwrap();
+    let id = physv2a_record::recording_id_for("session");
+    physv2a_record::save_rrd(&t1.without_timings(), Some(&spec), &a, &id).unwrap();
+    physv2a_record::save_rrd(&t2.without_timings(), Some(&spec), &b, &id).unwrap();
     assert_eq!(decode(&a), decode(&b));
 }
 
@@ -142,11 +142,11 @@ fn a_scene_without_selection_still_records() {
         kappa_safe: 1.0001,
         ..Settings::default()
     };
-    let t = crate::plan::plan_with(&scene, &st, Method::M2);
+    let t = crate::common::plan_with(&scene, &st, Method::M2);
     assert!(t.selected.is_none());
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("none.rrd");
-    physv2a::record::save_rrd(&t, None, &p, "x").unwrap();
+    physv2a_record::save_rrd(&t, None, &p, "x").unwrap();
     let stats = decode(&p);
     assert!(stats.contains_key("/gate/reasons"));
     assert!(!stats.contains_key("/world/selected/ellipsoid"));
@@ -155,19 +155,23 @@ fn a_scene_without_selection_still_records() {
 #[test]
 fn the_smask_is_recorded_as_a_table_phase_marks_bounds_and_boxes() {
     let (scene, mut t) = demo_trace();
-    let mask = physv2a::smask::suggest_heuristic(&scene).unwrap();
-    let s = physv2a::smask::SmaskTrace::new(&scene, mask, physv2a::smask::B_MAX_DEFAULT);
+    let mask = physv2a_core::smask::suggest_heuristic(&scene).unwrap();
+    let s = physv2a_core::smask::SmaskTrace::new(
+        &scene,
+        mask,
+        physv2a_core::plan::settings::B_MAX_DEFAULT,
+    );
     let n = s.bounds.len();
     t.smask = Some(s);
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("m.rrd");
-    physv2a::record::save_rrd(&t, None, &p, &physv2a::record::recording_id_for("m")).unwrap();
+    physv2a_record::save_rrd(&t, None, &p, &physv2a_record::recording_id_for("m")).unwrap();
     let stats = decode(&p);
     let get = |k: &str| stats.get(k).cloned().unwrap_or_default();
     assert!(get("/smask/table").archetypes.contains("TextDocument"));
     assert!(get("/smask/phases").archetypes.contains("TextLog"));
     assert!(get("/smask/phases").rows >= 3);
-    for axis in physv2a::smask::AXES {
+    for axis in physv2a_core::smask::AXES {
         let e = get(&format!("/smask/series/bound_{axis}"));
         assert!(
             e.archetypes.contains("Scalars") && e.rows >= n,

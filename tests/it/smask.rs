@@ -3,8 +3,8 @@
 use crate::common::{asset, run};
 use std::process::Command;
 
-use physv2a::scene::{Scene, synth};
-use physv2a::smask::{self, MaskFile, Phase, PhaseMask, agree};
+use physv2a_core::scene::{Scene, synth};
+use physv2a_core::smask::{self, MaskFile, Phase, PhaseMask, agree};
 use rand::{RngExt as _, SeedableRng as _};
 
 /// Frames within which the computed split must match the generator's phase boundaries.
@@ -60,7 +60,9 @@ fn heuristic_masks_of_the_shipped_scenes_satisfy_the_rules() {
         assert!(f.phases.transport.Tx <= 0.3, "{t}");
         // Bounds: b_max (1 − s) per frame.
         let a = smask::analyse(&sc);
-        let b = f.phases.bounds(&a.split, &smask::B_MAX_DEFAULT);
+        let b = f
+            .phases
+            .bounds(&a.split, &physv2a_core::plan::settings::B_MAX_DEFAULT);
         assert_eq!(b.len(), sc.frames());
         let t_mid = a.split.range(Phase::Transport).start;
         assert!((b[t_mid][0] - 0.010 * (1.0 - f.phases.transport.Tx)).abs() < 1e-15);
@@ -376,7 +378,7 @@ fn run_puts_the_mask_into_the_trace_and_sessions_replay_it_without_a_provider() 
         .unwrap();
     assert!(o.status.success());
     let sp = dir.path().join("sessions/demo.session.json");
-    let (session, _) = physv2a::session::Session::load(&sp).unwrap();
+    let (session, _) = physv2a_core::session::Session::load(&sp).unwrap();
     let stored = session.mask.expect("the demo stores its mask");
     let tr = dir.path().join("t.json");
     let (code, _, err) = run(&[

@@ -133,8 +133,8 @@ fn a_good_reply_becomes_a_validated_mask_with_provenance() {
     let (code, _, err, _, dir) = suggest(port, 5.0, 0, Some("sk-test-123"));
     assert_eq!(code, 0, "{err}");
     assert!(!err.contains("sk-test-123") && !err.contains("secret"));
-    let f = physv2a::smask::MaskFile::load(&dir.path().join("m.json")).unwrap();
-    assert_eq!(f.provider, physv2a::smask::Provider::Vlm);
+    let f = physv2a_core::smask::MaskFile::load(&dir.path().join("m.json")).unwrap();
+    assert_eq!(f.provider, physv2a_core::smask::Provider::Vlm);
     assert_eq!(f.run, 3);
     assert_eq!(f.model.as_deref(), Some("test-model"));
     assert_eq!(

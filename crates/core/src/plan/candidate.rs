@@ -1,0 +1,233 @@
+//! What the gate records per candidate: stage results, the verdict, the score's features and
+//! terms, the collision witness, the manipulability ellipsoids, and pose rows
+//! (docs/ARCHITECTURE.md#trace-contract). Plain data; the stages fill it in, the trace holds it.
+
+use serde::{Deserialize, Serialize};
+
+use super::stage::StageId;
+
+/// One stage's outcome for one candidate. `value`/`threshold` are the quantity that decided
+/// (for a two-limit stage, the limit that failed; for a pass, the worst value over frames).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StageResult {
+    /// Stage id.
+    pub stage: StageId,
+    /// Whether the stage passed.
+    pub passed: bool,
+    /// Measured value.
+    pub value: f64,
+    /// Threshold it was compared with.
+    pub threshold: f64,
+    /// First failing waypoint (0-based), or the worst waypoint for a pass.
+    pub frame: Option<usize>,
+    /// Which quantity (e.g. `distance from shoulder (m) <= max`, `kappa <= max`).
+    pub quantity: String,
+}
+
+/// A candidate's verdict: the first failed stage in gate order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "verdict", rename_all = "snake_case")]
+pub enum Verdict {
+    /// Passed every hard stage.
+    Passed,
+    /// Rejected at `stage`.
+    Rejected {
+        /// Stage id.
+        stage: StageId,
+        /// Measured value.
+        value: f64,
+        /// Threshold.
+        threshold: f64,
+        /// First failing waypoint.
+        frame: Option<usize>,
+        /// Which quantity.
+        quantity: String,
+    },
+}
+
+impl Verdict {
+    /// True for [`Verdict::Passed`].
+    pub fn passed(&self) -> bool {
+        matches!(self, Self::Passed)
+    }
+
+    /// The rejecting stage.
+    pub fn stage(&self) -> Option<StageId> {
+        match self {
+            Self::Passed => None,
+            Self::Rejected { stage, .. } => Some(*stage),
+        }
+    }
+}
+
+/// The six normalised terms of Eq. 20 and their weighted sum.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ScoreTerms {
+    /// S_grasp.
+    pub grasp: f64,
+    /// S_reach.
+    pub reach: f64,
+    /// S_ik.
+    pub ik: f64,
+    /// S_margin.
+    pub margin: f64,
+    /// S_cont.
+    pub continuity: f64,
+    /// S_manip.
+    pub manipulability: f64,
+    /// S_i (Eq. 20).
+    pub total: f64,
+}
+
+/// Per-candidate scalar features (the raw values the score normalises).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Features {
+    /// Mean QGMM log-likelihood over waypoints.
+    pub mean_log_likelihood: Option<f64>,
+    /// Mean over waypoints of the IK residual relative to its acceptance tolerance
+    /// (`max(pos/tol_p, rot/tol_r)`).
+    pub ik_residual_ratio: Option<f64>,
+    /// Accumulated scaled IK residual `Σ_t (pos_err / l0 + rot_err)` (M1's selection rule).
+    pub ik_residual_sum: Option<f64>,
+    /// Minimum joint-limit margin over waypoints.
+    pub min_limit_margin: Option<f64>,
+    /// Maximum ‖q_t − q_{t−1}‖ (rad).
+    pub max_joint_step: Option<f64>,
+    /// Worst (smallest) σ_min(J_s) over waypoints.
+    pub worst_sigma_min: Option<f64>,
+    /// Worst (largest) κ(J_s) over waypoints.
+    pub worst_kappa: Option<f64>,
+    /// Peak joint speed as a fraction of the URDF velocity limit (diagnostic column).
+    pub peak_speed_ratio: Option<f64>,
+    /// The joint with the peak speed.
+    pub peak_speed_joint: Option<String>,
+    /// Waypoints of the sequential IK that stopped at the iteration cap (neither converged nor
+    /// stationary).
+    #[serde(default)]
+    pub ik_capped_waypoints: Option<usize>,
+}
+
+/// Everything about one grasp candidate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CandidateTrace {
+    /// 0-based id in scene order.
+    pub id: usize,
+    /// Grasp confidence.
+    pub confidence: f64,
+    /// Upstream id.
+    pub source_id: Option<String>,
+    /// Fused TCP trajectory, rows `[x, y, z, qx, qy, qz, qw]` (w ≥ 0).
+    pub tcp: Vec<[f64; 7]>,
+    /// Verdict.
+    #[serde(flatten)]
+    pub verdict: Verdict,
+    /// Every stage evaluated, in order.
+    pub stages: Vec<StageResult>,
+    /// Every failed stage (all of them under `--all-stages`).
+    pub failures: Vec<StageResult>,
+    /// QGMM log-likelihood per waypoint.
+    pub log_likelihood: Vec<f64>,
+    /// Joint trajectory, where IK ran (best effort where it failed).
+    pub joints: Option<Vec<Vec<f64>>>,
+    /// IK position residual per solved waypoint (m).
+    pub ik_pos_err: Vec<f64>,
+    /// IK rotation residual per solved waypoint (rad).
+    pub ik_rot_err: Vec<f64>,
+    /// σ_min(J_s) per waypoint (when a full joint trajectory exists).
+    pub sigma_min: Vec<f64>,
+    /// κ(J_s) per waypoint.
+    pub kappa: Vec<f64>,
+    /// Joint-limit margin per waypoint.
+    pub limit_margin: Vec<f64>,
+    /// The `collision` stage's per-waypoint closest pairs (when it ran).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub collision: Option<CollisionTrace>,
+    /// Scalar features.
+    pub features: Features,
+    /// Score (survivors under M2).
+    pub score: Option<f64>,
+    /// Score terms.
+    pub score_terms: Option<ScoreTerms>,
+}
+
+impl CandidateTrace {
+    /// A candidate before any stage ran.
+    pub fn new(id: usize, confidence: f64, source_id: Option<String>, tcp: Vec<[f64; 7]>) -> Self {
+        Self {
+            id,
+            confidence,
+            source_id,
+            tcp,
+            verdict: Verdict::Passed,
+            stages: Vec::new(),
+            failures: Vec::new(),
+            log_likelihood: Vec::new(),
+            joints: None,
+            ik_pos_err: Vec::new(),
+            ik_rot_err: Vec::new(),
+            sigma_min: Vec::new(),
+            kappa: Vec::new(),
+            limit_margin: Vec::new(),
+            collision: None,
+            features: Features::default(),
+            score: None,
+            score_terms: None,
+        }
+    }
+}
+
+/// The closest pair at one waypoint, by clearance (signed distance minus the distance the pair
+/// must keep).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CollisionWitness {
+    /// Waypoint.
+    pub frame: usize,
+    /// First party: a body label (`link` or `link[k]`) or `object`.
+    pub a: String,
+    /// Second party: a body label, `object` or `table`.
+    pub b: String,
+    /// Signed distance (m; < 0: penetration depth).
+    pub distance: f64,
+    /// The distance this pair must keep at this waypoint (m).
+    pub required: f64,
+    /// Closest point on `a` (base frame).
+    pub point_a: [f64; 3],
+    /// Closest point on `b` (base frame).
+    pub point_b: [f64; 3],
+}
+
+/// Per-waypoint results of the `collision` stage.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CollisionTrace {
+    /// Signed distance of the closest pair per waypoint (m).
+    pub distance: Vec<f64>,
+    /// Clearance (distance − required) per waypoint (m).
+    pub clearance: Vec<f64>,
+    /// Index into `pairs` of the closest pair per waypoint.
+    pub pair: Vec<usize>,
+    /// The pairs that were closest at some waypoint, `[a, b]`.
+    pub pairs: Vec<[String; 2]>,
+    /// The waypoint of least clearance (the first failing one for a rejection).
+    pub worst: Option<CollisionWitness>,
+    /// Whether a held object was attached (the scene gives its geometry).
+    pub object_attached: bool,
+}
+
+/// The translational velocity-manipulability ellipsoid at one waypoint: from the SVD of the
+/// unscaled translational Jacobian block `J_v = U Σ Vᵀ` (3 × n, m per rad).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Ellipsoid {
+    /// Centre: the TCP position (base frame, m).
+    pub center: [f64; 3],
+    /// Half-axes = singular values of `J_v` (m per rad), in the order of `quaternion_xyzw`'s
+    /// x, y, z axes.
+    pub half_axes: [f64; 3],
+    /// Orientation of the singular vectors `U` (det +1) in base axes.
+    pub quaternion_xyzw: [f64; 4],
+}
+
+/// Pose as a row `[x, y, z, qx, qy, qz, qw]` with `w ≥ 0`.
+pub fn pose_row(p: &crate::math::Pose) -> [f64; 7] {
+    let q = p.quaternion_xyzw();
+    [p.pos.x, p.pos.y, p.pos.z, q[0], q[1], q[2], q[3]]
+}

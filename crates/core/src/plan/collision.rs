@@ -1,0 +1,210 @@
+//! The gate's `collision` stage: self-collision, arm–table and held-object contact along a
+//! joint trajectory (the paper's stated limitation: its gate is a kinematic feasibility set,
+//! not a collision-free one).
+//!
+//! Per waypoint, the closest pair by *clearance* (signed distance minus the distance the pair
+//! must keep) over the enabled robot pairs ([`crate::robot::Model::allowed_collisions`] or the
+//! settings' `collision.disabled_pairs`), every moving body against the table half-space
+//! `z ≥ table_z`, and — when the scene gives the object's geometry (schema 2) — the held object,
+//! attached rigidly to the TCP from the grasp frame on, against the arm (not the tool bodies
+//! that hold it) and the table.
+//!
+//! **Contact the task implies** is allowed: during departure and target arrival (the S-Mask's
+//! phase split, [`crate::scene::phases`]) the tool bodies and the object only have to stay above
+//! `−table_margin_m` (they rest on, or reach down to, the table at the grasp and at placement);
+//! during arrival at a hole or a slot the object is not checked against the table at all (the
+//! task puts it below the table plane). Everything else keeps `table_margin_m` from the table and
+//! `self_margin_m` from other bodies.
+
+use super::candidate::{CollisionTrace, CollisionWitness};
+use super::settings::Settings;
+use crate::math::Pose;
+use crate::robot::collision::{
+    Closest, CollisionSetup, FrameRule, HeldObject, Party, closest, place,
+};
+use crate::robot::{Data, Model};
+use crate::scene::Scene;
+use crate::scene::phases::{Phase, PhaseSplit};
+use crate::scene::{ObjectFile, RegionKind, Shape};
+use crate::{Error, Result};
+
+/// What the stage reads for one scene (shared by every candidate).
+#[derive(Clone, Debug)]
+pub struct CollisionContext {
+    /// Enabled pairs, table and margins.
+    pub setup: CollisionSetup,
+    /// The phase split of the object trajectory.
+    pub split: PhaseSplit,
+    /// The object's geometry, when the scene gives it.
+    pub object: Option<ObjectFile>,
+    /// The task places the object below the table plane (a hole or a slot).
+    pub sinks: bool,
+    /// Body labels (`link` or `link[k]`).
+    pub labels: Vec<String>,
+}
+
+/// The checked link pairs: every pair of links with geometry, minus the adjacent ones, minus
+/// the settings' list (when given) or the computed default/always/never list.
+fn checked_links(model: &Model, settings: &Settings, src: &str) -> Result<Vec<(usize, usize)>> {
+    let allowed = model.allowed_collisions();
+    let Some(list) = &settings.collision.disabled_pairs else {
+        return Ok(allowed.checked_links().to_vec());
+    };
+    let with = crate::robot::collision::allowed::links_with_bodies(model);
+    let index = |i: usize, name: &str| -> Result<usize> {
+        match model.links.iter().position(|l| l.name == name) {
+            Some(l) if with.contains(&l) => Ok(l),
+            Some(_) => Err(Error::invalid(
+                src,
+                format!("collision.disabled_pairs[{i}]"),
+                format!("link \"{name}\" has no collision geometry"),
+            )),
+            None => Err(Error::invalid(
+                src,
+                format!("collision.disabled_pairs[{i}]"),
+                format!("link \"{name}\" is not a link of robot {}", model.origin),
+            )),
+        }
+    };
+    let mut off = Vec::with_capacity(list.len());
+    for (i, [a, b]) in list.iter().enumerate() {
+        let (a, b) = (index(i, a)?, index(i, b)?);
+        off.push((a.min(b), a.max(b)));
+    }
+    let adjacent = crate::robot::collision::allowed::adjacent(model);
+    let mut out = Vec::new();
+    for (x, &a) in with.iter().enumerate() {
+        for &b in &with[x + 1..] {
+            if !adjacent.contains(&(a, b)) && !off.contains(&(a, b)) {
+                out.push((a, b));
+            }
+        }
+    }
+    Ok(out)
+}
+
+impl CollisionContext {
+    /// The stage's context for `scene`, or `None` when `collision_stage` is off. `src` names the
+    /// settings in errors (an unknown link in `collision.disabled_pairs`).
+    pub fn new(
+        model: &Model,
+        settings: &Settings,
+        scene: &Scene,
+        table_z: f64,
+        src: &str,
+    ) -> Result<Option<Self>> {
+        if !settings.collision_stage {
+            return Ok(None);
+        }
+        let checked = checked_links(model, settings, src)?;
+        let c = &settings.collision;
+        let setup =
+            CollisionSetup::new(model, &checked, table_z, c.self_margin_m, c.table_margin_m);
+        let pos: Vec<_> = scene.object.iter().map(|p| p.pos).collect();
+        let split = crate::scene::phases::split(&pos, &scene.times, scene.file.task.phase_frames);
+        let sinks = scene
+            .file
+            .task
+            .target
+            .as_ref()
+            .and_then(|t| t.region.as_ref())
+            .is_some_and(|r| matches!(r.kind, RegionKind::Hole | RegionKind::Slot));
+        Ok(Some(Self {
+            setup,
+            split,
+            object: scene.file.object.clone(),
+            sinks,
+            labels: model.collision.labels(),
+        }))
+    }
+
+    /// The table requirements at waypoint `t`.
+    pub fn rule(&self, t: usize) -> FrameRule {
+        let m = self.setup.table_margin;
+        match self.split.phase_of(t) {
+            Phase::Transport => FrameRule {
+                tool_table: m,
+                object_table: Some(m),
+            },
+            Phase::Departure => FrameRule {
+                tool_table: -m,
+                object_table: Some(-m),
+            },
+            Phase::TargetArrival => FrameRule {
+                tool_table: -m,
+                object_table: (!self.sinks).then_some(-m),
+            },
+        }
+    }
+
+    /// The held object for a grasp whose TCP is `tcp_from_object` from the object frame.
+    pub fn held(&self, tcp_from_object: &Pose) -> Option<HeldObject> {
+        let o = self.object.as_ref()?;
+        Some(match o.shape {
+            Shape::Box => HeldObject::cuboid(o.size_m, *tcp_from_object),
+            Shape::Cylinder => HeldObject::cylinder(o.size_m[0], o.size_m[2], *tcp_from_object),
+        })
+    }
+
+    fn name(&self, p: Party) -> String {
+        match p {
+            Party::Body(i) => self.labels[i].clone(),
+            Party::Object => "object".into(),
+            Party::Table => "table".into(),
+        }
+    }
+
+    /// The closest pair at every waypoint of `joints`; `tcp_from_object` attaches the held
+    /// object (the grasp's TCP → object frame). Returns the trace and the first waypoint with a
+    /// negative clearance.
+    pub fn evaluate(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        joints: &[Vec<f64>],
+        tcp_from_object: &Pose,
+    ) -> (CollisionTrace, Option<usize>) {
+        let held = self.held(tcp_from_object);
+        let mut tr = CollisionTrace {
+            object_attached: held.is_some(),
+            ..CollisionTrace::default()
+        };
+        let mut first_fail = None;
+        let mut worst: Option<(usize, Closest)> = None;
+        for (t, q) in joints.iter().enumerate() {
+            place(model, data, q);
+            let Some(c) = closest(model, &self.setup, held.as_ref(), &self.rule(t), data) else {
+                continue;
+            };
+            let names = [self.name(c.a), self.name(c.b)];
+            let k = match tr.pairs.iter().position(|p| *p == names) {
+                Some(k) => k,
+                None => {
+                    tr.pairs.push(names);
+                    tr.pairs.len() - 1
+                }
+            };
+            tr.distance.push(c.separation.distance);
+            tr.clearance.push(c.clearance());
+            tr.pair.push(k);
+            if first_fail.is_none() && c.clearance() < 0.0 {
+                first_fail = Some(t);
+                worst = Some((t, c));
+            } else if first_fail.is_none()
+                && worst.is_none_or(|(_, w)| c.clearance() < w.clearance())
+            {
+                worst = Some((t, c));
+            }
+        }
+        tr.worst = worst.map(|(frame, c)| CollisionWitness {
+            frame,
+            a: self.name(c.a),
+            b: self.name(c.b),
+            distance: c.separation.distance,
+            required: c.required,
+            point_a: c.separation.point_a,
+            point_b: c.separation.point_b,
+        });
+        (tr, first_fail)
+    }
+}

@@ -1,0 +1,182 @@
+//! The pipeline object: what every run reads besides the scene's candidates, built in one place.
+//!
+//! - [`PlanContext`] holds a robot's immutable planning inputs: the kinematic [`Model`], its QGMM
+//!   prior (Eq. 11) and the prior's τ, the workspace [`Shell`], and the resolved IK home. One
+//!   context serves any number of scenes with that robot, on any number of threads.
+//! - [`Pipeline`] is one scene with its context and the gate's trace of its last run, so that a
+//!   run that differs only in its S-Mask (or one that only refines again) re-runs only what
+//!   follows the gate ([`Planner::finish_with_mask`]), for every caller: the CLI, the panel's
+//!   worker, eval, the benches and the tests.
+
+use std::sync::Mutex;
+
+use super::settings::Home;
+use super::{Method, Planner, Settings, Shell, Trace};
+use crate::Result;
+use crate::reach::{Gmm, QgmmFile};
+use crate::robot::Model;
+use crate::scene::Scene;
+use crate::smask::MaskFile;
+
+/// A robot's planning inputs (docs/ARCHITECTURE.md#data-flow). Immutable once built.
+#[derive(Debug)]
+pub struct PlanContext {
+    /// The robot.
+    pub model: Model,
+    /// The QGMM model file (metadata, τ).
+    pub qgmm: QgmmFile,
+    /// The QGMM prior itself.
+    pub gmm: Gmm,
+    /// The model's τ (a run's `settings.qgmm_threshold` overrides it).
+    pub model_threshold: f64,
+    /// The workspace shell, sampled once with the settings the context was built with.
+    pub shell: Shell,
+    /// The home the context's settings name, resolved against the model.
+    pub home: Vec<f64>,
+    /// Which home `home` is (a run with another `ik.home` resolves its own).
+    home_of: Home,
+}
+
+impl PlanContext {
+    /// The context of `model` under `settings`: loads the QGMM model (`settings.qgmm_model`, or
+    /// the shipped one), resolves the home and samples the shell. Errors name `settings_src`.
+    pub fn new(model: Model, settings: &Settings, settings_src: &str) -> Result<Self> {
+        // An explicit home is checked against the robot here, and an automatic one computed
+        // once, outside the gate's time, like the shell.
+        let home = settings.ik.home.resolve(&model, settings_src)?;
+        let (qgmm, gmm) = super::load_qgmm_named(&model, settings, settings_src)?;
+        let shell = Shell::sample(&model, settings.workspace.reach_samples, settings.seed);
+        Ok(Self {
+            model_threshold: qgmm.threshold,
+            model,
+            qgmm,
+            gmm,
+            shell,
+            home,
+            home_of: settings.ik.home.clone(),
+        })
+    }
+
+    /// The context of `scene`'s robot (relative URDF paths resolve against `base_dir`; errors
+    /// name `scene_src` and `settings_src`).
+    pub fn load(
+        scene: &Scene,
+        base_dir: &std::path::Path,
+        scene_src: &str,
+        settings: &Settings,
+        settings_src: &str,
+    ) -> Result<Self> {
+        let model = scene.robot_model(base_dir, scene_src)?;
+        Self::new(model, settings, settings_src)
+    }
+
+    /// The planner of one run with `settings` (which may differ from the context's own: the
+    /// panel edits them). A different `ik.home` is resolved for the run; the QGMM prior and the
+    /// workspace shell stay the context's (built from its `qgmm_model`, `seed` and
+    /// `workspace.reach_samples`): build a new context to change those.
+    pub fn planner<'a>(&'a self, settings: &'a Settings) -> Result<Planner<'a>> {
+        let home = if settings.ik.home == self.home_of {
+            self.home.clone()
+        } else {
+            settings.ik.home.resolve(&self.model, "settings")?
+        };
+        Ok(Planner {
+            model: &self.model,
+            gmm: &self.gmm,
+            model_threshold: self.model_threshold,
+            settings,
+            shell: self.shell,
+            home,
+        })
+    }
+
+    /// Runs `method` on `scene` with `settings` and the S-Mask `mask` (see
+    /// [`Planner::run_with_mask`]).
+    pub fn run(
+        &self,
+        scene: &Scene,
+        settings: &Settings,
+        method: Method,
+        mask: Option<MaskFile>,
+    ) -> Result<Trace> {
+        self.planner(settings)?.run_with_mask(scene, method, mask)
+    }
+}
+
+/// The gate's trace of the last run, with the settings and method it was run with.
+type GateCache = Option<(Settings, Method, Trace)>;
+
+/// One scene with its [`PlanContext`] and the gate's trace of its last run.
+#[derive(Debug)]
+pub struct Pipeline {
+    /// The scene.
+    pub scene: Scene,
+    /// Its robot's planning inputs.
+    pub context: PlanContext,
+    gate: Mutex<GateCache>,
+}
+
+impl Pipeline {
+    /// `scene` with the context of its robot (see [`PlanContext::load`]).
+    pub fn load(
+        scene: Scene,
+        base_dir: &std::path::Path,
+        scene_src: &str,
+        settings: &Settings,
+        settings_src: &str,
+    ) -> Result<Self> {
+        let context = PlanContext::load(&scene, base_dir, scene_src, settings, settings_src)?;
+        Ok(Self::new(scene, context))
+    }
+
+    /// `scene` with a context built for it.
+    pub fn new(scene: Scene, context: PlanContext) -> Self {
+        Self {
+            scene,
+            context,
+            gate: Mutex::new(None),
+        }
+    }
+
+    /// Runs `method` with `settings` and `mask`. When the previous run had the same settings
+    /// and method, its gate trace is reused and only what follows the gate runs again (the
+    /// S-Mask, the refinement, the metrics): the result is the same trace as a full run.
+    pub fn run(
+        &self,
+        settings: &Settings,
+        method: Method,
+        mask: Option<MaskFile>,
+    ) -> Result<Trace> {
+        let planner = self.context.planner(settings)?;
+        let cached = {
+            let g = self
+                .gate
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            match &*g {
+                Some((s, m, t)) if s == settings && *m == method => Some(t.clone()),
+                _ => None,
+            }
+        };
+        let gate = match cached {
+            Some(t) => t,
+            None => {
+                let t = planner.run(&self.scene, method)?;
+                *self
+                    .gate
+                    .lock()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner) =
+                    Some((settings.clone(), method, t.clone()));
+                t
+            }
+        };
+        planner.finish_with_mask(&self.scene, gate, mask)
+    }
+
+    /// True when a run with `settings` and `method` would reuse the gate's trace.
+    pub fn gate_cached(&self, settings: &Settings, method: Method) -> bool {
+        self.gate
+            .lock()
+            .is_ok_and(|g| matches!(&*g, Some((s, m, _)) if s == settings && *m == method))
+    }
+}

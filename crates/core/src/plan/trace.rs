@@ -1,0 +1,231 @@
+//! `plan::Trace`: everything the planner decided, as plain data. The recorder, the panel and
+//! the evaluator read it; none of them recompute planning logic.
+
+use serde::{Deserialize, Serialize};
+
+pub use super::candidate::{
+    CandidateTrace, CollisionTrace, CollisionWitness, Ellipsoid, Features, ScoreTerms, StageResult,
+    Verdict, pose_row,
+};
+use super::settings::Settings;
+pub use super::stage::StageId;
+
+/// Candidates remaining after a stage.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FunnelEntry {
+    /// Stage id (`raw` for the input count).
+    pub stage: String,
+    /// Candidates that passed every stage up to and including this one.
+    pub remaining: usize,
+}
+
+/// The paper's screening-table columns.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PaperFunnel {
+    /// Raw candidates.
+    pub raw: usize,
+    /// After `start_ik`.
+    pub s_ik: usize,
+    /// After `end_ik`.
+    pub e_ik: usize,
+    /// After `full_ik`.
+    pub full: usize,
+    /// After `singularity`.
+    pub safe: usize,
+    /// Selected candidate id.
+    pub selected: Option<usize>,
+    /// Its score.
+    pub score: Option<f64>,
+}
+
+/// Alternative interpretations of the scene tested by the whole-scene diagnosis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DiagnosisFinding {
+    /// Short id (`approach_x`, `millimetres`, `wxyz`, `transposed_rotation`, `depth_offset`,
+    /// `object_frame`, `camera_frame`).
+    pub id: String,
+    /// What the alternative assumes.
+    pub description: String,
+    /// Candidates passing workspace, QGMM and start IK under the alternative (`None` for a
+    /// suspicion that cannot be tested on the scene alone).
+    pub passing_early_stages: Option<usize>,
+    /// True when tested and it turns a failing scene into a feasible one.
+    pub would_fix: bool,
+}
+
+/// The whole-scene diagnosis (when nearly all candidates fail early).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Diagnosis {
+    /// Why it ran.
+    pub trigger: String,
+    /// Candidates passing the early stages as given.
+    pub passing_as_given: usize,
+    /// Findings, best first.
+    pub findings: Vec<DiagnosisFinding>,
+    /// A readable summary.
+    pub summary: String,
+}
+
+/// Planner method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// The highest-confidence grasp's trajectory executed directly.
+    M0,
+    /// Full-trajectory IK: the IK-valid candidate with the lowest accumulated residual.
+    M1,
+    /// Reachability gate + execution-suitability score (Eq. 20–21).
+    M2,
+    /// Full PhysV2A: M2's selection, the S-Mask, redundancy-first refinement and S-Mask-bounded
+    /// Cartesian relaxation (Section IV.F).
+    M3,
+    /// Ablation "reachability + SPD, no S-Mask": M3 with every mask cell 0 (each axis may move
+    /// by its full `b^max`).
+    #[serde(rename = "no-smask")]
+    NoSmask,
+}
+
+impl Method {
+    /// Every method, in the paper's order.
+    pub const ALL: [Self; 5] = [Self::M0, Self::M1, Self::M2, Self::M3, Self::NoSmask];
+
+    /// Name as written in traces (`m0`, `m1`, `m2`, `m3`, `no-smask`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::M0 => "m0",
+            Self::M1 => "m1",
+            Self::M2 => "m2",
+            Self::M3 => "m3",
+            Self::NoSmask => "no-smask",
+        }
+    }
+
+    /// The method of a name written by [`Self::as_str`].
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.as_str() == s)
+    }
+
+    /// The paper's row label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::M0 => "M0 Visual-motion-only",
+            Self::M1 => "M1 IK-filtered selection (Full-Traj. IK)",
+            Self::M2 => "M2 Reachability-gated selection",
+            Self::M3 => "M3 Full PhysV2A",
+            Self::NoSmask => "Reachability + SPD, no S-Mask",
+        }
+    }
+
+    /// True for the methods that refine the selected trajectory.
+    pub fn refines(self) -> bool {
+        matches!(self, Self::M3 | Self::NoSmask)
+    }
+}
+
+/// The robot as the trace saw it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RobotSummary {
+    /// Shipped name or URDF path.
+    pub origin: String,
+    /// Tip link.
+    pub tip: String,
+    /// Joint names.
+    pub joint_names: Vec<String>,
+    /// Shoulder point of the workspace shell (base frame).
+    pub shoulder: [f64; 3],
+    /// Sampled maximum TCP reach from the shoulder (m).
+    pub max_reach_m: f64,
+}
+
+/// The complete planning trace.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Trace {
+    /// Trace schema version.
+    pub schema_version: u32,
+    /// Program version.
+    pub program_version: String,
+    /// Scene id.
+    pub scene_id: String,
+    /// Method.
+    pub method: Method,
+    /// Settings used.
+    pub settings: Settings,
+    /// Robot.
+    pub robot: RobotSummary,
+    /// QGMM threshold τ used.
+    pub qgmm_threshold: f64,
+    /// Table height used (m).
+    pub table_z: f64,
+    /// Frame times (s).
+    pub times: Vec<f64>,
+    /// Object trajectory rows `[x, y, z, qx, qy, qz, qw]`.
+    pub object: Vec<[f64; 7]>,
+    /// Target pose row, when the task gives one.
+    pub target: Option<[f64; 7]>,
+    /// Every candidate.
+    pub candidates: Vec<CandidateTrace>,
+    /// Remaining after each stage.
+    pub funnel: Vec<FunnelEntry>,
+    /// The paper's screening-table form.
+    pub paper_funnel: PaperFunnel,
+    /// Selected candidate id (`None`: no selection).
+    pub selected: Option<usize>,
+    /// How the selection was made.
+    pub selection_rule: String,
+    /// Whole-scene diagnosis, when it fired.
+    pub diagnosis: Option<Diagnosis>,
+    /// Translational manipulability ellipsoid of the selected trajectory per waypoint.
+    pub selected_ellipsoids: Vec<Ellipsoid>,
+    /// Warnings from loading and planning.
+    pub warnings: Vec<String>,
+    /// Time per stage (ms, summed over candidates; `total` is wall clock). Excluded from
+    /// determinism comparisons.
+    #[serde(deserialize_with = "super::timing::deserialize_lenient")]
+    pub timings_ms: super::timing::Timings,
+    /// The S-Mask used with this run (validated, with its provenance, phase split, statistics
+    /// and per-frame bounds), when one was requested.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub smask: Option<crate::smask::SmaskTrace>,
+    /// The refinement of the selected trajectory (methods `m3`, `no-smask`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refinement: Option<super::refine::Refinement>,
+    /// Trajectory statistics of the executed trajectory (the refined one when the method
+    /// refines), when the selected candidate has a complete joint trajectory.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub metrics: Option<super::metrics::TrajectoryMetrics>,
+}
+
+/// Current trace schema version.
+pub const TRACE_SCHEMA_VERSION: u32 = 2;
+
+impl Trace {
+    /// A copy without timings (what determinism compares).
+    pub fn without_timings(&self) -> Self {
+        let mut t = self.clone();
+        t.timings_ms.clear();
+        t
+    }
+
+    /// The selected candidate.
+    pub fn selected_candidate(&self) -> Option<&CandidateTrace> {
+        self.selected.and_then(|i| self.candidates.get(i))
+    }
+
+    /// The joint trajectory the method executes: the refined one when it refined, else the
+    /// selected candidate's (when complete).
+    pub fn executed_joints(&self) -> Option<&[Vec<f64>]> {
+        if let Some(r) = &self.refinement {
+            return Some(r.joints.as_slice());
+        }
+        let c = self.selected_candidate()?;
+        c.joints.as_deref().filter(|j| j.len() == c.tcp.len())
+    }
+
+    /// The commanded TCP trajectory the method executes (rows `[x, y, z, qx, qy, qz, qw]`).
+    pub fn executed_tcp(&self) -> Option<&[[f64; 7]]> {
+        if let Some(r) = &self.refinement {
+            return Some(r.tcp.as_slice());
+        }
+        self.selected_candidate().map(|c| c.tcp.as_slice())
+    }
+}

@@ -1,0 +1,24 @@
+//! The links of a robot's URDF tree as the kinematic model places them (for drawing and for
+//! the collision bodies attached to them).
+
+use serde::Serialize;
+
+use crate::math::Pose;
+
+/// A link whose frame the model can compute (for drawing): every link of the URDF tree, placed
+/// relative to the last chain joint before it; off-chain movable joints are held at zero.
+#[derive(Clone, Debug, Serialize)]
+pub struct ChainLink {
+    /// URDF link name.
+    pub name: String,
+    /// Index of the last movable chain joint on the path from the root, or `None` when the link
+    /// is rigidly attached to the root.
+    pub after_joint: Option<usize>,
+    /// True when the link lies on the root → tip path.
+    pub on_chain: bool,
+    /// Index (into [`super::Model::links`]) of the URDF parent link; `None` for the root.
+    pub parent: Option<usize>,
+    /// Internal: internal frame of `after_joint` (or the root) → link frame.
+    #[serde(skip)]
+    pub(crate) from_joint: Pose,
+}

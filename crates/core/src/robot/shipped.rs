@@ -1,0 +1,107 @@
+//! Shipped robots (embedded in the binary so the names work from any directory) and the
+//! resolution of a ROBOT argument: a shipped name or a URDF path.
+
+use super::model::Model;
+use super::urdf::{ModelOptions, model_from_urdf_str};
+use crate::math::{Pose, Vec3};
+use crate::{Error, Result};
+
+/// Names accepted wherever a robot is expected.
+pub const SHIPPED_NAMES: [&str; 2] = ["rm75", "panda"];
+
+const RM75_URDF: &str = include_str!("../../../../assets/robots/rm75.urdf");
+const PANDA_URDF: &str = include_str!("../../../../assets/robots/panda.urdf");
+
+/// A robot = URDF text + default tip link + TCP offset (applied only to the default tip).
+#[derive(Clone, Debug)]
+pub struct RobotSpec {
+    /// `rm75`, `panda`, or the URDF path.
+    pub origin: String,
+    /// The URDF source text.
+    pub urdf: String,
+    /// The default tip (shipped profiles), or `None` for the unique deepest leaf.
+    pub default_tip: Option<String>,
+    /// `tip_from_tcp` for the default tip (identity for third-party URDFs).
+    pub tcp_offset: Pose,
+}
+
+/// Marker for the shipped-or-path resolution.
+#[derive(Debug)]
+pub struct Robot;
+
+/// How the tip is chosen when building a model.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum TipChoice {
+    /// The robot's default tip with its TCP offset.
+    #[default]
+    Default,
+    /// The default tip without the TCP offset.
+    DefaultNoTcp,
+    /// A named link's own frame (no offset).
+    Link(String),
+}
+
+impl Robot {
+    /// Resolves a shipped name (`rm75`, `panda`) or reads a URDF file.
+    pub fn resolve(arg: &str) -> Result<RobotSpec> {
+        match arg {
+            "rm75" => Ok(RobotSpec {
+                origin: "rm75".into(),
+                urdf: RM75_URDF.into(),
+                default_tip: Some("link_7".into()),
+                tcp_offset: Pose::from_translation(Vec3::new(0.0, 0.0, 0.13)),
+            }),
+            "panda" => Ok(RobotSpec {
+                origin: "panda".into(),
+                urdf: PANDA_URDF.into(),
+                default_tip: Some("panda_hand_tcp".into()),
+                tcp_offset: Pose::IDENTITY,
+            }),
+            path => {
+                let p = std::path::Path::new(path);
+                if !p.exists() {
+                    return Err(Error::invalid(
+                        "command line",
+                        "ROBOT",
+                        format!(
+                            "\"{path}\" is neither a shipped robot ({}) nor an existing URDF file",
+                            SHIPPED_NAMES.join(", ")
+                        ),
+                    ));
+                }
+                Ok(RobotSpec {
+                    origin: path.into(),
+                    urdf: crate::io::read_text(p)?,
+                    default_tip: None,
+                    tcp_offset: Pose::IDENTITY,
+                })
+            }
+        }
+    }
+
+    /// Resolves and builds in one step.
+    pub fn load(arg: &str, tip: &TipChoice) -> Result<Model> {
+        Self::resolve(arg)?.build(tip)
+    }
+}
+
+impl RobotSpec {
+    /// Builds the chain model for a tip choice.
+    pub fn build(&self, tip: &TipChoice) -> Result<Model> {
+        let opts = match tip {
+            TipChoice::Default => ModelOptions {
+                tip: self.default_tip.clone(),
+                tcp_offset: Some(self.tcp_offset),
+            },
+            TipChoice::DefaultNoTcp => ModelOptions {
+                tip: self.default_tip.clone(),
+                tcp_offset: None,
+            },
+            TipChoice::Link(l) => ModelOptions {
+                tip: Some(l.clone()),
+                tcp_offset: None,
+            },
+        };
+        model_from_urdf_str(&self.urdf, &self.origin, &opts)
+    }
+}

@@ -1,0 +1,259 @@
+//! Saved sessions: everything needed to replay a run bit for bit, written as a pair with its
+//! Rerun recording (`sessions/<name>.session.json` + `sessions/<name>.rrd`).
+//!
+//! **Version policy.** A change to the session or scene format, or to the meaning of a default
+//! stored in it, bumps that file's `schema_version`; every earlier version is still read.
+//! Session versions:
+//! - 1: the first format; `ik.home` = `null` meant (and still means) the middle of the limits.
+//! - 2: `ik.home` defaults to `"auto"` (a well-conditioned home, [`crate::robot::auto_home`]);
+//!   the session carries the SHA-256 of its recording and of its scene, and the S-Mask used.
+//! - 3: the gate's `collision` stage (`collision_stage`, on by default, and `collision`).
+//!   Sessions whose settings lack `collision_stage` (versions 1–2) replay with the stage off,
+//!   as they were recorded.
+//!
+//! A file with a newer `schema_version` is refused, naming the versions this build reads.
+//!
+//! **Pairs.** Writers hold a lock file `<name>.lock` beside the pair while they write the
+//! recording and then the session (each atomically), so concurrent runs never leave a
+//! recording from one process beside a session from another; the session names its recording's
+//! SHA-256 (left out of the recording id, which is derived from the session without timings),
+//! and `replay` verifies it.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+
+use crate::plan::{Method, Settings};
+use crate::scene::{Scene, SceneFile};
+use crate::{Error, Result};
+
+/// The session format this build writes.
+pub const SESSION_SCHEMA_VERSION: u32 = 3;
+/// The session formats this build reads.
+pub const SESSION_SCHEMA_READS: [u32; 3] = [1, 2, 3];
+/// How long a writer waits for another process's lock on the same pair.
+pub const LOCK_TIMEOUT: Duration = Duration::from_secs(60);
+
+/// A saved session.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Session {
+    /// Session schema version.
+    pub schema_version: u32,
+    /// Program version that wrote it.
+    pub program_version: String,
+    /// The scene, embedded.
+    pub scene: SceneFile,
+    /// Scene id.
+    pub scene_id: String,
+    /// SHA-256 of the embedded scene as written (schema 2): an edited scene is detected.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scene_sha256: Option<String>,
+    /// Settings.
+    pub settings: Settings,
+    /// Seed (also in the settings).
+    pub seed: u64,
+    /// Method.
+    pub method: Method,
+    /// Stage timings of the original run (ms). A replay records these, not its own, so that its
+    /// `.rrd` equals the original under `rerun rrd compare`; it prints its own.
+    #[serde(default, deserialize_with = "crate::plan::timing::deserialize_lenient")]
+    pub timings_ms: crate::plan::Timings,
+    /// SHA-256 of the recording written with this session (schema 2; none without one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rrd_sha256: Option<String>,
+    /// The S-Mask used (validated, with its provenance); a replay uses it as stored, without
+    /// calling any provider.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mask: Option<crate::smask::MaskFile>,
+}
+
+fn scene_hash(scene: &SceneFile) -> String {
+    crate::io::sha256_hex(serde_json::to_string(scene).unwrap_or_default().as_bytes())
+}
+
+impl Session {
+    /// A session for a run of `method` on `scene` with `settings`.
+    pub fn new(
+        scene: &Scene,
+        settings: &Settings,
+        method: Method,
+        timings_ms: crate::plan::Timings,
+    ) -> Self {
+        Self {
+            schema_version: SESSION_SCHEMA_VERSION,
+            program_version: env!("CARGO_PKG_VERSION").into(),
+            scene: scene.file.clone(),
+            scene_id: scene.id.clone(),
+            scene_sha256: Some(scene_hash(&scene.file)),
+            settings: settings.clone(),
+            seed: settings.seed,
+            method,
+            timings_ms,
+            rrd_sha256: None,
+            mask: None,
+        }
+    }
+
+    /// The recording id: derived from the session's content (timings and the recording's own
+    /// hash excluded), so a replay reproduces the recording.
+    pub fn recording_id(&self) -> String {
+        let mut s = self.clone();
+        s.timings_ms.clear();
+        s.rrd_sha256 = None;
+        let text = serde_json::to_string(&s).unwrap_or_default();
+        crate::io::stable_id(&text)
+    }
+
+    /// Parses a session file's text. Refuses a newer schema, an edited scene (its hash or id
+    /// no longer matches), and invalid settings; returns warnings for what replays but differs
+    /// (another program version).
+    pub fn parse(text: &str, src: &str) -> Result<(Self, Vec<String>)> {
+        // The version first, so that a newer file is refused for that reason and not for a key
+        // this build does not know.
+        #[derive(Deserialize)]
+        struct Peek {
+            schema_version: Option<u64>,
+        }
+        if let Ok(Peek {
+            schema_version: Some(ver),
+        }) = serde_json::from_str::<Peek>(text)
+            && !SESSION_SCHEMA_READS.iter().any(|&r| u64::from(r) == ver)
+        {
+            return Err(Error::invalid(
+                src,
+                "schema_version",
+                format!(
+                    "{ver} is not a session version this build reads ({:?}); it was written by a newer physv2a",
+                    SESSION_SCHEMA_READS
+                ),
+            ));
+        }
+        let mut s: Self = crate::io::parse_json(text, src)?;
+        // Recorded before the collision stage existed: replay without it.
+        #[derive(Deserialize)]
+        struct PeekSettings {
+            settings: serde_json::Map<String, serde_json::Value>,
+        }
+        if serde_json::from_str::<PeekSettings>(text)
+            .is_ok_and(|p| !p.settings.contains_key("collision_stage"))
+        {
+            s.settings.collision_stage = false;
+        }
+        if !SESSION_SCHEMA_READS.contains(&s.schema_version) {
+            return Err(Error::invalid(
+                src,
+                "schema_version",
+                format!(
+                    "{} is not a session version this build reads ({:?})",
+                    s.schema_version, SESSION_SCHEMA_READS
+                ),
+            ));
+        }
+        s.settings.validate(src)?;
+        if let Some(h) = &s.scene_sha256 {
+            let now = scene_hash(&s.scene);
+            if &now != h {
+                return Err(Error::invalid(
+                    src,
+                    "scene",
+                    format!(
+                        "the embedded scene was edited after the session was saved (SHA-256 {now}, the session recorded {h}); it no longer describes scene \"{}\"",
+                        s.scene_id
+                    ),
+                ));
+            }
+        }
+        if let Some(id) = &s.scene.id
+            && id != &s.scene_id
+        {
+            return Err(Error::invalid(
+                src,
+                "scene.id",
+                format!(
+                    "\"{id}\" differs from the session's scene_id \"{}\"",
+                    s.scene_id
+                ),
+            ));
+        }
+        let mut warnings = Vec::new();
+        let ours = env!("CARGO_PKG_VERSION");
+        if s.program_version != ours {
+            warnings.push(format!(
+                "{src}: written by physv2a {} (this is {ours}); the replayed trace may differ",
+                s.program_version
+            ));
+        }
+        if s.schema_version < SESSION_SCHEMA_VERSION {
+            warnings.push(format!(
+                "{src}: session schema {} (this build writes {SESSION_SCHEMA_VERSION}); read with its own defaults (ik.home = {}, collision_stage = {})",
+                s.schema_version,
+                serde_json::to_string(&s.settings.ik.home).unwrap_or_default(),
+                s.settings.collision_stage
+            ));
+        }
+        Ok((s, warnings))
+    }
+
+    /// Reads a session file.
+    pub fn load(path: &Path) -> Result<(Self, Vec<String>)> {
+        Self::parse(&crate::io::read_text(path)?, &path.display().to_string())
+    }
+
+    /// Checks the recording at `rrd` against the hash the session carries: `None` when they
+    /// match (or the session carries none), otherwise what differs.
+    pub fn verify_rrd(&self, rrd: &Path) -> Option<String> {
+        let want = self.rrd_sha256.as_ref()?;
+        match crate::io::sha256_file(rrd) {
+            Ok(h) if &h == want => None,
+            Ok(h) => Some(format!(
+                "{} does not belong to this session: its SHA-256 is {h}, the session recorded {want}",
+                rrd.display()
+            )),
+            Err(e) => Some(format!("the session's recording: {e}")),
+        }
+    }
+
+    /// Writes the pair: takes the pair's lock, lets `write_rrd` write the recording (if any,
+    /// atomically), records its hash, then writes the session atomically.
+    pub fn save_pair<E: From<Error>>(
+        &mut self,
+        session_path: &Path,
+        rrd: Option<&Path>,
+        write_rrd: impl FnOnce(&Path) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let _lock = crate::io::FileLock::acquire(&lock_path(session_path), LOCK_TIMEOUT)?;
+        self.rrd_sha256 = None;
+        if let Some(r) = rrd {
+            write_rrd(r)?;
+            self.rrd_sha256 = Some(crate::io::sha256_file(r)?);
+        }
+        let text = serde_json::to_string_pretty(self).map_err(|e| Error::Io {
+            action: "writing",
+            path: session_path.to_path_buf(),
+            source: std::io::Error::other(e),
+        })?;
+        Ok(crate::io::write_atomic(session_path, text.as_bytes())?)
+    }
+}
+
+/// `<dir>/<name>.lock` for `<dir>/<name>.session.json`.
+pub fn lock_path(session_path: &Path) -> PathBuf {
+    let name = session_path
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let stem = name
+        .strip_suffix(".session.json")
+        .or_else(|| name.strip_suffix(".json"))
+        .unwrap_or(&name)
+        .to_owned();
+    session_path.with_file_name(format!("{stem}.lock"))
+}
+
+/// `<dir>/<name>.rrd` for `<dir>/<name>.session.json`.
+pub fn rrd_path(session_path: &Path) -> PathBuf {
+    let lock = lock_path(session_path);
+    lock.with_extension("rrd")
+}

@@ -1,0 +1,63 @@
+//! Display values derived from a [`crate::plan::Trace`], computed in one place so that the
+//! recorder and the panel show the same numbers (docs/ARCHITECTURE.md#trace-contract). Pure
+//! functions of trace values; nothing here plans.
+
+/// The singularity map shows σ_min(J_s) down to this floor; a smaller value sits on the map's
+/// edge (its label keeps the value).
+pub const MAP_SIGMA_FLOOR: f64 = 1e-4;
+/// The singularity map shows κ(J_s) up to this ceiling.
+pub const MAP_KAPPA_CEIL: f64 = 1e5;
+/// Where an infinite κ (a singular configuration) is drawn in the κ series, in decades.
+pub const LOG_KAPPA_INF: f64 = 6.0;
+
+/// log10 κ for a per-frame series: κ ≥ 1 always; κ = ∞ is drawn at [`LOG_KAPPA_INF`].
+pub fn log_kappa(kappa: f64) -> f64 {
+    if kappa.is_finite() {
+        kappa.max(1.0).log10()
+    } else {
+        LOG_KAPPA_INF
+    }
+}
+
+/// The singularity map's x coordinate: log10 σ_min(J_s), floored at [`MAP_SIGMA_FLOOR`].
+pub fn map_x(sigma_min: f64) -> f64 {
+    // NaN (no value) sits on the floor too.
+    if sigma_min > MAP_SIGMA_FLOOR {
+        sigma_min.log10()
+    } else {
+        MAP_SIGMA_FLOOR.log10()
+    }
+}
+
+/// The singularity map's y coordinate: log10 κ(J_s), within `[0, log10 MAP_KAPPA_CEIL]`.
+pub fn map_y(kappa: f64) -> f64 {
+    log_kappa(kappa).min(MAP_KAPPA_CEIL.log10())
+}
+
+/// A candidate's point on the singularity map: (worst σ_min, worst κ) in decades.
+pub fn map_point(sigma_min: f64, kappa: f64) -> [f64; 2] {
+    [map_x(sigma_min), map_y(kappa)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_kappa_is_at_least_zero_and_infinity_has_a_place() {
+        assert_eq!(log_kappa(0.5), 0.0);
+        assert!((log_kappa(100.0) - 2.0).abs() < 1e-15);
+        assert_eq!(log_kappa(f64::INFINITY), LOG_KAPPA_INF);
+    }
+
+    #[test]
+    fn the_map_floors_sigma_and_caps_kappa_once() {
+        assert!((map_x(1e-2) + 2.0).abs() < 1e-15);
+        assert_eq!(map_x(1e-9), MAP_SIGMA_FLOOR.log10());
+        assert_eq!(map_x(0.0), MAP_SIGMA_FLOOR.log10());
+        assert_eq!(map_x(f64::NAN), MAP_SIGMA_FLOOR.log10());
+        assert_eq!(map_y(1e9), 5.0);
+        assert_eq!(map_y(f64::INFINITY), 5.0);
+        assert_eq!(map_point(1.0, 1.0), [0.0, 0.0]);
+    }
+}

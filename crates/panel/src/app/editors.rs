@@ -1,0 +1,245 @@
+//! The editors: thresholds, refinement settings, `b^max`, the S-Mask grid.
+
+use eframe::egui;
+use egui::{Color32, RichText};
+
+use super::{ORANGE, PanelApp};
+use physv2a_core::smask::{AXES, LEVELS, Phase};
+
+impl PanelApp {
+    pub(super) fn editors(&mut self, ui: &mut egui::Ui) {
+        let before = self.edit.clone();
+        let s = &mut self.edit.settings;
+        ui.heading("Gate thresholds");
+        egui::Grid::new("thresholds").num_columns(2).show(ui, |ui| {
+            let row = |ui: &mut egui::Ui, name: &str, v: &mut f64, speed: f64, lo: f64, hi: f64| {
+                ui.label(name);
+                ui.add(
+                    egui::DragValue::new(v)
+                        .speed(speed)
+                        .range(lo..=hi)
+                        .max_decimals(4),
+                );
+                ui.end_row();
+            };
+            row(
+                ui,
+                "σ_safe (σ_min ≥)",
+                &mut s.sigma_min_safe,
+                0.001,
+                0.0,
+                1.0,
+            );
+            row(ui, "κ_safe (κ ≤)", &mut s.kappa_safe, 1.0, 1.0, 1e6);
+            row(
+                ui,
+                "ε_limit (margin ≥)",
+                &mut s.joint_limit_margin,
+                0.001,
+                0.0,
+                0.5,
+            );
+            row(
+                ui,
+                "ε_Δq (rad)",
+                &mut s.continuity_max_step_rad,
+                0.01,
+                0.001,
+                3.0,
+            );
+            row(
+                ui,
+                "endpoint IK (m)",
+                &mut s.ik.endpoint_pos_m,
+                0.001,
+                1e-5,
+                0.5,
+            );
+            row(
+                ui,
+                "endpoint IK (rad)",
+                &mut s.ik.endpoint_rot_rad,
+                0.01,
+                1e-4,
+                3.0,
+            );
+            row(
+                ui,
+                "intermediate IK (m)",
+                &mut s.ik.intermediate_pos_m,
+                0.001,
+                1e-5,
+                0.5,
+            );
+            row(
+                ui,
+                "intermediate IK (rad)",
+                &mut s.ik.intermediate_rot_rad,
+                0.01,
+                1e-4,
+                3.0,
+            );
+            let tau = self.trace.as_ref().map_or(-10.0, |t| t.qgmm_threshold);
+            let mut v = s.qgmm_threshold.unwrap_or(tau);
+            ui.label("QGMM τ");
+            if ui
+                .add(
+                    egui::DragValue::new(&mut v)
+                        .speed(0.05)
+                        .range(-100.0..=100.0),
+                )
+                .changed()
+            {
+                s.qgmm_threshold = Some(v);
+            }
+            ui.end_row();
+            ui.label("collision stage");
+            ui.checkbox(&mut s.collision_stage, "");
+            ui.end_row();
+            row(
+                ui,
+                "table margin (m)",
+                &mut s.collision.table_margin_m,
+                0.001,
+                0.0,
+                0.5,
+            );
+            row(
+                ui,
+                "self margin (m)",
+                &mut s.collision.self_margin_m,
+                0.001,
+                0.0,
+                0.5,
+            );
+        });
+        ui.separator();
+        ui.heading("Refinement");
+        egui::Grid::new("refinement").num_columns(2).show(ui, |ui| {
+            let rf = &mut s.refinement;
+            for (k, name) in AXES.iter().enumerate() {
+                let (unit, scale, hi) = if k < 3 {
+                    ("mm", 1e3, 500.0)
+                } else {
+                    ("°", 180.0 / std::f64::consts::PI, 180.0)
+                };
+                let mut v = rf.b_max[k] * scale;
+                ui.label(format!("b_max {name} ({unit})"));
+                if ui
+                    .add(egui::DragValue::new(&mut v).speed(0.1).range(0.0..=hi))
+                    .changed()
+                {
+                    rf.b_max[k] = v / scale;
+                }
+                ui.end_row();
+            }
+            let w = &mut rf.weights;
+            for (name, v) in [
+                ("λ_spd", &mut w.spd),
+                ("λ_σ", &mut w.sigma),
+                ("λ_κ", &mut w.kappa),
+                ("λ_limit", &mut w.limit),
+                ("λ_smooth", &mut w.smooth),
+            ] {
+                ui.label(name);
+                ui.add(egui::DragValue::new(v).speed(0.05).range(0.0..=1e6));
+                ui.end_row();
+            }
+            ui.label("σ target");
+            ui.add(
+                egui::DragValue::new(&mut rf.sigma_target)
+                    .speed(0.005)
+                    .range(0.0..=100.0),
+            );
+            ui.end_row();
+            ui.label("κ target");
+            ui.add(
+                egui::DragValue::new(&mut rf.kappa_target)
+                    .speed(0.5)
+                    .range(1.0..=1e6),
+            );
+            ui.end_row();
+        });
+        ui.separator();
+        self.mask_grid(ui);
+        // A drag applies when it ends (one undo step and one re-run per drag).
+        let dragging = ui.ctx().dragged_id().is_some();
+        if dragging {
+            if self.edit != before && self.pending_before.is_none() {
+                self.pending_before = Some(before);
+            }
+        } else {
+            let b = self.pending_before.take().unwrap_or(before);
+            self.apply(b);
+        }
+    }
+
+    pub(super) fn mask_grid(&mut self, ui: &mut egui::Ui) {
+        ui.heading("S-Mask");
+        let Some(m) = self.edit.mask.clone() else {
+            ui.label("no mask (m3 uses the heuristic provider)");
+            return;
+        };
+        ui.label(format!("provider: {}", m.source()));
+        let rows = m.phases.to_rows();
+        egui::Grid::new("smask").num_columns(7).show(ui, |ui| {
+            ui.label("");
+            for a in AXES {
+                ui.label(RichText::new(a).strong());
+            }
+            ui.end_row();
+            for (pi, p) in Phase::ALL.iter().enumerate() {
+                ui.label(p.as_str());
+                for (ai, v) in rows[pi].iter().enumerate() {
+                    let changed = self.edit.changed_cells.contains(&(pi, ai));
+                    let text = RichText::new(format!("{v:.1}")).color(if changed {
+                        ORANGE
+                    } else {
+                        Color32::LIGHT_GRAY
+                    });
+                    let r = ui
+                        .button(text)
+                        .on_hover_text("click: next level; right-click: previous");
+                    let idx = LEVELS
+                        .iter()
+                        .position(|l| (l - v).abs() < 1e-9)
+                        .unwrap_or(0);
+                    let next = if r.clicked() {
+                        Some(LEVELS[(idx + 1) % LEVELS.len()])
+                    } else if r.secondary_clicked() {
+                        Some(LEVELS[(idx + LEVELS.len() - 1) % LEVELS.len()])
+                    } else {
+                        None
+                    };
+                    if let Some(n) = next {
+                        self.edit.set_cell(pi, ai, n);
+                    }
+                }
+                ui.end_row();
+            }
+        });
+        if let Some(proposed) = &m.proposed {
+            ui.collapsing("provenance: proposed -> projected -> validated", |ui| {
+                ui.label(format!("proposed: {:?}", proposed.to_rows()));
+                if let Some(p) = &m.projected {
+                    ui.label(format!("projected: {:?}", p.to_rows()));
+                }
+                for r in &m.rules_fired {
+                    ui.label(format!(
+                        "rule {}: {} {} {} -> {}",
+                        r.rule, r.phase, r.axis, r.from, r.to
+                    ));
+                }
+            });
+        }
+        if !self.edit.changed_cells.is_empty() {
+            ui.colored_label(
+                ORANGE,
+                format!(
+                    "{} cell(s) changed by you (orange)",
+                    self.edit.changed_cells.len()
+                ),
+            );
+        }
+    }
+}

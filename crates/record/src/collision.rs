@@ -1,0 +1,222 @@
+//! The `collision` stage in the recording: the robot's collision geometry along the selected
+//! trajectory (`world/collision/robot`, one entity per body: hide it with its eye icon), the
+//! offending pair of every candidate rejected at `collision`, drawn at its failing frame
+//! (`world/collision/rejected/<id>`: both bodies in red and the segment between the closest
+//! points), and the selected candidate's closest-pair distance per frame
+//! and the distance it must keep (`collision/series/{distance_m, required_m}`).
+
+use rerun::{
+    Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, LineStrips3D, Mesh3D, Points3D,
+    Quaternion, RecordingStream, Scalars, TimeColumn, Transform3D,
+};
+
+use physv2a_core::math::{Pose, quat};
+use physv2a_core::plan::{StageId, Trace};
+use physv2a_core::robot::collision::{Body, Geometry, body_frames};
+use physv2a_core::robot::{Model, RobotSpec, TipChoice};
+
+fn f3(v: &[f64]) -> [f32; 3] {
+    [v[0] as f32, v[1] as f32, v[2] as f32]
+}
+
+fn quat_of(p: &Pose) -> Quaternion {
+    Quaternion::from_xyzw(quat::canonical_w_positive(quat::from_rotation(&p.rot)).map(|v| v as f32))
+}
+
+/// Logs the body's shape (static, in its own frame) at `path`.
+fn log_shape(
+    rec: &RecordingStream,
+    path: &str,
+    b: &Body,
+    label: &str,
+    color: Color,
+    show_label: bool,
+) -> rerun::RecordingStreamResult<()> {
+    match &b.geometry {
+        Geometry::Sphere { radius } => rec.log_static(
+            path,
+            &Ellipsoids3D::from_radii([*radius as f32])
+                .with_colors([color])
+                .with_labels([label])
+                .with_show_labels(show_label),
+        ),
+        Geometry::Capsule { radius, length } => rec.log_static(
+            path,
+            &Capsules3D::from_lengths_and_radii([*length as f32], [*radius as f32])
+                .with_translations([[0.0, 0.0, -0.5 * *length as f32]])
+                .with_colors([color])
+                .with_labels([label])
+                .with_show_labels(show_label),
+        ),
+        Geometry::Cylinder { radius, length } => rec.log_static(
+            path,
+            &Cylinders3D::from_lengths_and_radii([*length as f32], [*radius as f32])
+                .with_colors([color])
+                .with_labels([label])
+                .with_show_labels(show_label),
+        ),
+        Geometry::Box { size } => rec.log_static(
+            path,
+            &Boxes3D::from_sizes([f3(size)])
+                .with_colors([color])
+                .with_labels([label])
+                .with_show_labels(show_label),
+        ),
+        Geometry::Mesh { .. } => {
+            let Some((v, f)) = b.hull_triangles() else {
+                return Ok(());
+            };
+            rec.log_static(
+                path,
+                &Mesh3D::new(v.iter().map(|p| f3(p)))
+                    .with_triangle_indices(f)
+                    .with_albedo_factor(color.0),
+            )
+        }
+    }
+}
+
+fn pose_transform(p: &Pose) -> Transform3D {
+    Transform3D::from_translation_rotation(f3(p.pos.as_slice()), quat_of(p))
+}
+
+/// Logs everything above for `t` (nothing when the stage did not run).
+pub(crate) fn log_collision(
+    rec: &RecordingStream,
+    t: &Trace,
+    robot: Option<&RobotSpec>,
+) -> rerun::RecordingStreamResult<()> {
+    if !t.settings.collision_stage {
+        return Ok(());
+    }
+    let Some(model) = robot.and_then(|s| s.build(&TipChoice::Default).ok()) else {
+        return Ok(());
+    };
+    if model.collision.is_empty() {
+        return Ok(());
+    }
+    let labels = model.collision.labels();
+    log_selected(rec, t, &model, &labels)?;
+    log_rejected(rec, t, &model, &labels)
+}
+
+fn log_selected(
+    rec: &RecordingStream,
+    t: &Trace,
+    model: &Model,
+    labels: &[String],
+) -> rerun::RecordingStreamResult<()> {
+    let Some(joints) = t.executed_joints() else {
+        return Ok(());
+    };
+    if joints.first().is_none_or(|q| q.len() != model.dof()) {
+        return Ok(());
+    }
+    let n = joints.len();
+    let frames = TimeColumn::new_sequence("frame", 0..n as i64);
+    let secs = TimeColumn::new_duration_secs("time_s", t.times.iter().copied().take(n));
+    let poses: Vec<Vec<Pose>> = joints.iter().map(|q| body_frames(model, q)).collect();
+    let color = Color::from_unmultiplied_rgba(255, 170, 60, 70);
+    for (i, (b, label)) in model.collision.bodies.iter().zip(labels).enumerate() {
+        let path = format!("world/collision/robot/{}", label.replace(['[', ']'], "_"));
+        log_shape(
+            rec,
+            &path,
+            b,
+            &format!("{label} ({})", b.geometry.kind()),
+            color,
+            false,
+        )?;
+        let trans: Vec<[f32; 3]> = poses.iter().map(|p| f3(p[i].pos.as_slice())).collect();
+        let rots: Vec<Quaternion> = poses.iter().map(|p| quat_of(&p[i])).collect();
+        rec.send_columns(
+            path.as_str(),
+            [frames.clone(), secs.clone()],
+            Transform3D::update_fields()
+                .with_many_translation(trans)
+                .with_many_quaternion(rots)
+                .columns_of_unit_batches()?,
+        )?;
+    }
+    // Distance of the closest pair per frame (the stage's measurement, from the trace).
+    if let Some(ct) = t.selected_candidate().and_then(|c| c.collision.as_ref())
+        && ct.distance.len() == n
+    {
+        let required: Vec<f64> = ct
+            .distance
+            .iter()
+            .zip(&ct.clearance)
+            .map(|(d, c)| d - c)
+            .collect();
+        for (name, v) in [("distance_m", &ct.distance), ("required_m", &required)] {
+            rec.send_columns(
+                format!("collision/series/{name}"),
+                [frames.clone(), secs.clone()],
+                Scalars::new(v.iter().copied()).columns_of_unit_batches()?,
+            )?;
+        }
+    }
+    Ok(())
+}
+
+fn log_rejected(
+    rec: &RecordingStream,
+    t: &Trace,
+    model: &Model,
+    labels: &[String],
+) -> rerun::RecordingStreamResult<()> {
+    let red = Color::from_unmultiplied_rgba(235, 40, 60, 150);
+    for c in &t.candidates {
+        if c.verdict.stage() != Some(StageId::Collision) {
+            continue;
+        }
+        let (Some(w), Some(joints)) = (
+            c.collision.as_ref().and_then(|x| x.worst.as_ref()),
+            c.joints.as_ref(),
+        ) else {
+            continue;
+        };
+        let Some(q) = joints.get(w.frame) else {
+            continue;
+        };
+        let base = format!("world/collision/rejected/{}", c.id);
+        let poses = body_frames(model, q);
+        // At the failing frame on the `frame` timeline (and every later one).
+        rec.set_time_sequence("frame", w.frame as i64);
+        let r = (|| {
+            for (side, name) in [("a", &w.a), ("b", &w.b)] {
+                let Some(i) = labels.iter().position(|l| l == name) else {
+                    continue;
+                };
+                let path = format!("{base}/{side}");
+                log_shape(rec, &path, &model.collision.bodies[i], name, red, false)?;
+                rec.log(path.as_str(), &pose_transform(&poses[i]))?;
+            }
+            let label = format!(
+                "#{} {} – {}: {:.1} mm (needs {:.1}) at frame {}",
+                c.id,
+                w.a,
+                w.b,
+                w.distance * 1e3,
+                w.required * 1e3,
+                w.frame
+            );
+            rec.log(
+                format!("{base}/closest").as_str(),
+                &LineStrips3D::new([[f3(&w.point_a), f3(&w.point_b)]])
+                    .with_colors([Color::from_rgb(255, 60, 60)])
+                    .with_radii([0.003])
+                    .with_labels([label]),
+            )?;
+            rec.log(
+                format!("{base}/points").as_str(),
+                &Points3D::new([f3(&w.point_a), f3(&w.point_b)])
+                    .with_colors([Color::from_rgb(255, 60, 60)])
+                    .with_radii([0.006]),
+            )
+        })();
+        rec.reset_time();
+        r?;
+    }
+    Ok(())
+}

@@ -1,0 +1,323 @@
+//! The 3D world: table, object, candidate TCP trajectories, grasps, the selected trajectory with
+//! its manipulability ellipsoids, and the robot animated along it.
+
+use rerun::{
+    Boxes3D, Color, Ellipsoids3D, LineStrips3D, Points3D, Quaternion, RecordingStream, TimeColumn,
+    Transform3D, ViewCoordinates,
+};
+
+use physv2a_core::math::{Pose, quat};
+use physv2a_core::plan::{StageId, Trace};
+use physv2a_core::robot::RobotSpec;
+
+/// Colour of a verdict: green for passed, one colour per rejecting stage.
+pub(crate) fn verdict_color(stage: Option<StageId>) -> Color {
+    match stage {
+        None => Color::from_rgb(40, 200, 90),
+        Some(StageId::Workspace) => Color::from_rgb(120, 120, 120),
+        Some(StageId::Qgmm) => Color::from_rgb(150, 90, 210),
+        Some(StageId::StartIk) => Color::from_rgb(230, 60, 50),
+        Some(StageId::EndIk) => Color::from_rgb(240, 140, 40),
+        Some(StageId::FullIk) => Color::from_rgb(230, 200, 40),
+        Some(StageId::JointLimit) => Color::from_rgb(150, 100, 60),
+        Some(StageId::Continuity) => Color::from_rgb(240, 110, 180),
+        Some(StageId::Singularity) => Color::from_rgb(60, 200, 220),
+        Some(StageId::Collision) => Color::from_rgb(200, 30, 110),
+        Some(StageId::JointSpeed) => Color::from_rgb(70, 110, 230),
+    }
+}
+
+fn p3(r: &[f64]) -> [f32; 3] {
+    [r[0] as f32, r[1] as f32, r[2] as f32]
+}
+
+fn pose_of(r: &[f64; 7]) -> Pose {
+    Pose::from_pos_quat([r[0], r[1], r[2]], [r[3], r[4], r[5], r[6]])
+}
+
+pub(crate) fn log_world(
+    rec: &RecordingStream,
+    t: &Trace,
+    robot: Option<&RobotSpec>,
+) -> rerun::RecordingStreamResult<()> {
+    rec.log_static("world", &ViewCoordinates::RIGHT_HAND_Z_UP())?;
+    rec.log_static(
+        "world/table",
+        &Boxes3D::from_centers_and_half_sizes(
+            [[0.35, 0.0, t.table_z as f32 - 0.005]],
+            [[0.6, 0.8, 0.005]],
+        )
+        .with_colors([Color::from_unmultiplied_rgba(180, 160, 130, 120)])
+        .with_labels(["table"]),
+    )?;
+    if let Some(target) = &t.target {
+        let p = pose_of(target);
+        let axes: Vec<Vec<[f32; 3]>> = (0..3)
+            .map(|i| {
+                let a = p.pos + p.rot.column(i) * 0.08;
+                vec![p3(p.pos.as_slice()), p3(a.as_slice())]
+            })
+            .collect();
+        rec.log_static(
+            "world/target",
+            &LineStrips3D::new(axes)
+                .with_colors([
+                    Color::from_rgb(230, 50, 50),
+                    Color::from_rgb(50, 200, 50),
+                    Color::from_rgb(50, 90, 230),
+                ])
+                .with_radii([0.003]),
+        )?;
+        rec.log_static(
+            "world/target/label",
+            &Points3D::new([p3(p.pos.as_slice())])
+                .with_labels(["task target"])
+                .with_radii([0.01]),
+        )?;
+    }
+    // Object trajectory.
+    let obj: Vec<[f32; 3]> = t.object.iter().map(|r| p3(r)).collect();
+    rec.log_static(
+        "world/object/path",
+        &LineStrips3D::new([obj.clone()])
+            .with_colors([Color::from_rgb(250, 250, 250)])
+            .with_radii([0.002])
+            .with_labels(["object trajectory"]),
+    )?;
+    let frames = TimeColumn::new_sequence("frame", 0..t.times.len() as i64);
+    let secs = TimeColumn::new_duration_secs("time_s", t.times.iter().copied());
+    rec.send_columns(
+        "world/object/pose",
+        [frames.clone(), secs.clone()],
+        Points3D::new(obj)
+            .with_radii(vec![0.012; t.times.len()])
+            .columns_of_unit_batches()?,
+    )?;
+    // Candidates.
+    for c in &t.candidates {
+        let stage = c.verdict.stage();
+        let label = match stage {
+            None => format!(
+                "#{} conf {:.2} passed{}",
+                c.id,
+                c.confidence,
+                c.score.map_or(String::new(), |s| format!(" score {s:.3}"))
+            ),
+            Some(s) => format!("#{} conf {:.2} rejected: {s}", c.id, c.confidence),
+        };
+        let strip: Vec<[f32; 3]> = c.tcp.iter().map(|r| p3(r)).collect();
+        let selected = Some(c.id) == t.selected;
+        rec.log_static(
+            format!("world/before/tcp/{}", c.id),
+            &LineStrips3D::new([strip])
+                .with_colors([verdict_color(stage)])
+                .with_radii([if selected { 0.004 } else { 0.0015 }])
+                .with_labels([label])
+                .with_show_labels(selected),
+        )?;
+    }
+    let fails: Vec<_> = t
+        .candidates
+        .iter()
+        .filter_map(|c| match &c.verdict {
+            physv2a_core::plan::Verdict::Rejected {
+                stage,
+                value,
+                threshold,
+                frame: Some(f),
+                ..
+            } => Some((c, *stage, *value, *threshold, *f)),
+            _ => None,
+        })
+        .collect();
+    if !fails.is_empty() {
+        rec.log_static(
+            "world/before/failures",
+            &Points3D::new(
+                fails
+                    .iter()
+                    .map(|(c, _, _, _, f)| p3(&c.tcp[(*f).min(c.tcp.len() - 1)])),
+            )
+            .with_colors(fails.iter().map(|(_, s, _, _, _)| verdict_color(Some(*s))))
+            .with_radii([0.008])
+            .with_labels(
+                fails.iter().map(|(c, s, v, th, f)| {
+                    format!("#{} {s} at frame {f}: {v:.3} vs {th:.3}", c.id)
+                }),
+            )
+            .with_show_labels(false),
+        )?;
+    }
+    // Gripper glyphs at frame 0: a U of fingers along +y (closing) opening towards +z (approach).
+    let mut glyphs = Vec::new();
+    let mut colors = Vec::new();
+    for c in &t.candidates {
+        let g = pose_of(&c.tcp[0]);
+        let pt = |x: f64, y: f64, z: f64| {
+            p3(g.transform_point(&physv2a_core::math::Vec3::new(x, y, z))
+                .as_slice())
+        };
+        glyphs.push(vec![
+            pt(0.0, 0.0, -0.09),
+            pt(0.0, 0.0, -0.05),
+            pt(0.0, 0.04, -0.05),
+            pt(0.0, 0.04, 0.0),
+        ]);
+        glyphs.push(vec![
+            pt(0.0, 0.0, -0.05),
+            pt(0.0, -0.04, -0.05),
+            pt(0.0, -0.04, 0.0),
+        ]);
+        colors.push(verdict_color(c.verdict.stage()));
+        colors.push(verdict_color(c.verdict.stage()));
+    }
+    if !glyphs.is_empty() {
+        rec.log_static(
+            "world/before/grasps",
+            &LineStrips3D::new(glyphs)
+                .with_colors(colors)
+                .with_radii([0.0015]),
+        )?;
+    }
+    // Selected trajectory: TCP, ellipsoids, robot.
+    if let Some(c) = t.selected_candidate() {
+        let n = c.tcp.len();
+        rec.send_columns(
+            "world/selected/tcp",
+            [frames.clone(), secs.clone()],
+            Points3D::new(c.tcp.iter().map(|r| p3(r)))
+                .with_radii(vec![0.004; n])
+                .with_colors(vec![Color::from_rgb(255, 255, 255); n])
+                .columns_of_unit_batches()?,
+        )?;
+        if t.selected_ellipsoids.len() == n {
+            let s = super::ELLIPSOID_DISPLAY_SCALE;
+            let label = format!(
+                "translational manipulability ellipsoid (half-axes = singular values of J_v in m/rad × {s})"
+            );
+            ellipsoid_columns(
+                rec,
+                "world/selected/ellipsoid",
+                [frames.clone(), secs.clone()],
+                &t.selected_ellipsoids,
+                Color::from_unmultiplied_rgba(90, 170, 255, 110),
+            )?;
+            // The label (with the display scale) is static: shown on hover, not drawn per frame.
+            rec.log_static(
+                "world/selected/ellipsoid",
+                &Ellipsoids3D::update_fields()
+                    .with_labels([label])
+                    .with_show_labels(false),
+            )?;
+        }
+        // The robot follows the executed (refined, when the method refines) joints.
+        if let (Some(spec), Some(joints)) = (robot, t.executed_joints()) {
+            log_robot(rec, t, spec, joints)?;
+        }
+    }
+    Ok(())
+}
+
+/// Ellipsoids per frame at `path` (half-axes × the display scale), one colour.
+pub(crate) fn ellipsoid_columns(
+    rec: &RecordingStream,
+    path: &str,
+    times: [TimeColumn; 2],
+    ellipsoids: &[physv2a_core::plan::trace::Ellipsoid],
+    color: Color,
+) -> rerun::RecordingStreamResult<()> {
+    let s = super::ELLIPSOID_DISPLAY_SCALE;
+    rec.send_columns(
+        path,
+        times,
+        Ellipsoids3D::from_centers_and_half_sizes(
+            ellipsoids.iter().map(|e| p3(&e.center)),
+            ellipsoids
+                .iter()
+                .map(|e| e.half_axes.map(|h| (h * s) as f32)),
+        )
+        .with_quaternions(
+            ellipsoids
+                .iter()
+                .map(|e| Quaternion::from_xyzw(e.quaternion_xyzw.map(|v| v as f32))),
+        )
+        .with_colors(vec![color; ellipsoids.len()])
+        .columns_of_unit_batches()?,
+    )
+}
+
+/// The robot: the URDF via Rerun's importer (static), then one `Transform3D` per chain joint and
+/// frame on `/transforms` (parent link → child link, the named-frame scheme of the importer).
+fn log_robot(
+    rec: &RecordingStream,
+    t: &Trace,
+    spec: &RobotSpec,
+    joints: &[Vec<f64>],
+) -> rerun::RecordingStreamResult<()> {
+    let Ok(model) = spec.build(&physv2a_core::robot::TipChoice::Default) else {
+        return Ok(());
+    };
+    let file_name = if spec.default_tip.is_some() {
+        format!("{}.urdf", spec.origin)
+    } else {
+        spec.origin.clone()
+    };
+    let imported = if spec.default_tip.is_some() {
+        rec.log_file_from_contents(
+            &file_name,
+            std::borrow::Cow::Borrowed(spec.urdf.as_bytes()),
+            Some("world/robot".into()),
+            true,
+        )
+    } else {
+        rec.log_file_from_path(&file_name, Some("world/robot".into()), true)
+    };
+    if let Err(e) = imported {
+        rec.log_static(
+            "world/robot/error",
+            &rerun::TextLog::new(format!("robot geometry not shown: {e}"))
+                .with_level(rerun::TextLogLevel::WARN),
+        )?;
+    }
+    // Place the robot's root link at the world origin (the base frame).
+    rec.log_static(
+        "world/robot_base",
+        &Transform3D::IDENTITY
+            .with_parent_frame("tf#/world")
+            .with_child_frame(model.root_link.clone()),
+    )?;
+    for (j, joint) in model.joints.iter().enumerate() {
+        let n = joints.len();
+        let mut trans = Vec::with_capacity(n);
+        let mut rots = Vec::with_capacity(n);
+        for q in joints {
+            let axis = physv2a_core::math::Vec3::from(joint.axis);
+            let motion = match joint.kind {
+                physv2a_core::robot::JointKind::Prismatic => Pose::from_translation(axis * q[j]),
+                _ => Pose::new(
+                    physv2a_core::math::so3::exp(&(axis * q[j])),
+                    physv2a_core::math::Vec3::zeros(),
+                ),
+            };
+            let m = joint.origin.mul(&motion);
+            trans.push(p3(m.pos.as_slice()));
+            rots.push(Quaternion::from_xyzw(
+                quat::canonical_w_positive(quat::from_rotation(&m.rot)).map(|v| v as f32),
+            ));
+        }
+        rec.send_columns(
+            format!("transforms/{}", joint.name),
+            [
+                TimeColumn::new_sequence("frame", 0..n as i64),
+                TimeColumn::new_duration_secs("time_s", t.times.iter().copied().take(n)),
+            ],
+            Transform3D::update_fields()
+                .with_many_translation(trans)
+                .with_many_quaternion(rots)
+                .with_many_parent_frame(vec![joint.parent_link.clone(); n])
+                .with_many_child_frame(vec![joint.child_link.clone(); n])
+                .columns_of_unit_batches()?,
+        )?;
+    }
+    Ok(())
+}
