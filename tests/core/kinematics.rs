@@ -101,12 +101,13 @@ fn random_q(m: &Model, rng: &mut rand_chacha::ChaCha8Rng) -> Vec<f64> {
 fn check_against_reference(urdf: &str, m: &Model, seed: u64) {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut d = Data::new(m);
+    let parsed = urdf_rs::read_from_string(urdf).unwrap();
     for _ in 0..200 {
         let q = random_q(m, &mut rng);
         let t = *robot::fk(m, &mut d, &q);
         let map: HashMap<String, f64> =
             m.joint_names().into_iter().zip(q.iter().copied()).collect();
-        let mut r = reference::link_pose(urdf, &m.tip_link, &map);
+        let mut r = reference::link_pose_in(&parsed, &m.tip_link, &map);
         if m.has_tcp {
             let o = m.tcp_offset;
             r *= nalgebra::Isometry3::from_parts(
@@ -124,7 +125,7 @@ fn check_against_reference(urdf: &str, m: &Model, seed: u64) {
         // Every link frame, chain and off-chain.
         let frames = robot::fk_all_links(m, &mut d, &q);
         for (l, f) in m.links.iter().zip(&frames) {
-            let r = reference::link_pose(urdf, &l.name, &map);
+            let r = reference::link_pose_in(&parsed, &l.name, &map);
             assert!(
                 (f.pos - r.translation.vector).norm() < 1e-12,
                 "link {}",

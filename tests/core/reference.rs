@@ -6,12 +6,22 @@ use std::collections::HashMap;
 
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 
+// Used by tests/it (which includes this file with `#[path]`); the core's tests parse once.
+#[allow(dead_code)]
 pub(crate) fn link_pose(
     urdf: &str,
     link: &str,
     q_by_joint: &HashMap<String, f64>,
 ) -> Isometry3<f64> {
-    let robot = urdf_rs::read_from_string(urdf).unwrap();
+    link_pose_in(&urdf_rs::read_from_string(urdf).unwrap(), link, q_by_joint)
+}
+
+/// [`link_pose`] on a URDF parsed once (the checks below sample hundreds of configurations).
+pub(crate) fn link_pose_in(
+    robot: &urdf_rs::Robot,
+    link: &str,
+    q_by_joint: &HashMap<String, f64>,
+) -> Isometry3<f64> {
     let mut parent_joint: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
     for j in &robot.joints {
         parent_joint.insert(j.child.link.as_str(), j);
