@@ -1,5 +1,5 @@
 //! Eigenvalues of a symmetric 6 × 6 matrix, for the hot loops that need only them: σ_min and κ
-//! of the scaled Jacobian at every waypoint (the singularity stage, Eq. 11–12) and the AIRM
+//! of the scaled Jacobian at every waypoint (the singularity stage, Eq. 7–8) and the AIRM
 //! distance of the refinement's objective (Eq. 17).
 //!
 //! Householder reduction to tridiagonal form (EISPACK `tred1`) followed by the rational QL

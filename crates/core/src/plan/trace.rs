@@ -30,7 +30,8 @@ pub struct PaperFunnel {
     pub e_ik: usize,
     /// After `full_ik`.
     pub full: usize,
-    /// After `singularity`.
+    /// After `collision` when the collision stage is on (the default), else after
+    /// `singularity`.
     pub safe: usize,
     /// Selected candidate id.
     pub selected: Option<usize>,
@@ -178,7 +179,8 @@ pub struct Trace {
     pub selected_ellipsoids: Vec<Ellipsoid>,
     /// Warnings from loading and planning.
     pub warnings: Vec<String>,
-    /// Time per stage (ms, summed over candidates; `total` is wall clock). Excluded from
+    /// Time per stage (ms, summed over candidates; `total` is the wall clock of the gate part,
+    /// `refinement` or `metrics` the step after it). Excluded from
     /// determinism comparisons.
     #[serde(deserialize_with = "super::timing::deserialize_lenient")]
     pub timings_ms: super::timing::Timings,
