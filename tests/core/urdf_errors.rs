@@ -89,3 +89,40 @@ fn malformed_xml_is_reported() {
     let e = err("<robot name=\"x\"><link name=\"a\"></robot>", None);
     assert!(e.contains("test.urdf"), "{e}");
 }
+
+#[test]
+fn inertials_are_read_and_bad_ones_are_named() {
+    // The Panda's link1 as franka_description gives it.
+    let m = physv2a_core::robot::Robot::load("panda", &Default::default()).unwrap();
+    let l = m.links.iter().find(|l| l.name == "panda_link1").unwrap();
+    assert_eq!(l.inertial.mass, 2.7907);
+    assert_eq!(l.inertial.origin.pos.z, -0.04762);
+    assert_eq!(l.inertial.inertia[0], 0.01564782655);
+    assert_eq!(l.inertial.inertia[4], -0.00248480843);
+    // A link without <inertial> has mass 0.
+    let two = model_from_urdf_str(TWO, "test.urdf", &ModelOptions::default()).unwrap();
+    assert!(two.links.iter().all(|l| l.inertial.mass == 0.0));
+    let with = |inertial: &str| {
+        TWO.replace(
+            r#"<link name="b"/>"#,
+            &format!(r#"<link name="b"><inertial>{inertial}</inertial></link>"#),
+        )
+    };
+    let good = r#"<origin xyz="0 0 0.1" rpy="0 0 0"/><mass value="1.5"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/>"#;
+    let m = model_from_urdf_str(&with(good), "test.urdf", &ModelOptions::default()).unwrap();
+    let b = m.links.iter().find(|l| l.name == "b").unwrap();
+    assert_eq!((b.inertial.mass, b.inertial.origin.pos.z), (1.5, 0.1));
+    let e = err(&with(&good.replace("1.5", "-1")), Some("c"));
+    assert!(
+        e.contains("link \"b\" <inertial>") && e.contains("mass -1"),
+        "{e}"
+    );
+    let e = err(
+        &with(&good.replace("ixx=\"0.1\"", "ixx=\"NaN\"")),
+        Some("c"),
+    );
+    assert!(
+        e.contains("link \"b\" <inertial>") && e.contains("not finite"),
+        "{e}"
+    );
+}

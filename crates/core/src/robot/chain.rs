@@ -21,4 +21,31 @@ pub struct ChainLink {
     /// Internal: internal frame of `after_joint` (or the root) → link frame.
     #[serde(skip)]
     pub(crate) from_joint: Pose,
+    /// The link's mass properties (its URDF `<inertial>`; zero mass when it has none).
+    #[serde(skip)]
+    pub inertial: Inertial,
+}
+
+/// A link's mass properties as its URDF `<inertial>` gives them (REP 103 units): the inertial
+/// frame, the mass, and the rotational inertia about the centre of mass in the inertial frame's
+/// axes. Read and checked when the model is built; the kinematics never use them (the
+/// dynamics do: inverse dynamics needs each link's spatial inertia).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inertial {
+    /// `link_from_inertial`: origin at the centre of mass.
+    pub origin: Pose,
+    /// Mass (kg), ≥ 0.
+    pub mass: f64,
+    /// `[ixx, ixy, ixz, iyy, iyz, izz]` (kg m²) about the centre of mass.
+    pub inertia: [f64; 6],
+}
+
+impl Default for Inertial {
+    fn default() -> Self {
+        Self {
+            origin: Pose::IDENTITY,
+            mass: 0.0,
+            inertia: [0.0; 6],
+        }
+    }
 }

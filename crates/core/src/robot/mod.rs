@@ -19,7 +19,7 @@ mod shipped;
 mod urdf;
 mod urdf_check;
 
-pub use chain::ChainLink;
+pub use chain::{ChainLink, Inertial};
 pub use data::Data;
 pub use home::{AUTO_HOME_SAMPLES, AUTO_HOME_SIGMA, AUTO_HOME_SPREAD, auto_home};
 pub use ik::{IkOptions, IkReport, IkSolution, LIMIT_ZONE, solve, solve_into};

@@ -2,7 +2,8 @@
 //!
 //! Read: links, joints (revolute, continuous, prismatic, fixed), origins, axes, limits,
 //! `<mimic>` (reported; the chain treats every chain joint as independent), and `<collision>`
-//! elements (with their meshes, [`super::collision`]). Ignored: visuals, inertials, dynamics,
+//! elements (with their meshes, [`super::collision`]), and each link's `<inertial>` (finite,
+//! mass ≥ 0; [`super::Inertial`]). Ignored: visuals, dynamics,
 //! calibration, safety controllers, transmissions, gazebo tags. Off-chain movable joints are
 //! held at zero when placing off-chain link frames.
 //!
@@ -14,7 +15,7 @@ use std::collections::{HashMap, HashSet};
 
 use urdf_rs::JointType;
 
-use super::chain::ChainLink;
+use super::chain::{ChainLink, Inertial};
 use super::model::{Joint, JointKind, Model, SignedPerm};
 use crate::math::{Mat3, Pose, Vec3};
 use crate::{Error, Result};
@@ -68,6 +69,36 @@ fn finite3(origin: &str, element: &str, what: &str, v: [f64; 3]) -> Result<[f64;
             format!("{what} {v:?} is not finite"),
         ))
     }
+}
+
+/// A link's `<inertial>`, checked: finite numbers and a mass ≥ 0 (a link without one has mass 0).
+fn inertial(origin: &str, link: &urdf_rs::Link) -> Result<Inertial> {
+    let el = format!("link \"{}\" <inertial>", link.name);
+    let i = &link.inertial;
+    let xyz = finite3(origin, &el, "origin xyz", i.origin.xyz.0)?;
+    let rpy = finite3(origin, &el, "origin rpy", i.origin.rpy.0)?;
+    let m = i.mass.value;
+    if !(m.is_finite() && m >= 0.0) {
+        return Err(model_err(
+            origin,
+            el,
+            format!("mass {m} must be a finite number >= 0"),
+        ));
+    }
+    let t = &i.inertia;
+    let inertia = [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz];
+    if !inertia.iter().all(|v| v.is_finite()) {
+        return Err(model_err(
+            origin,
+            el,
+            format!("inertia {inertia:?} is not finite"),
+        ));
+    }
+    Ok(Inertial {
+        origin: Pose::from_xyz_rpy(xyz, rpy),
+        mass: m,
+        inertia,
+    })
 }
 
 fn origin_pose(origin: &str, j: &urdf_rs::Joint) -> Result<Pose> {
@@ -362,6 +393,8 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, origin: &str, opts: &ModelOptions
     let on_chain: HashSet<&str> = std::iter::once(root)
         .chain(path.iter().map(|&ji| robot.joints[ji].child.link.as_str()))
         .collect();
+    let urdf_links: HashMap<&str, &urdf_rs::Link> =
+        robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
     let mut links = Vec::with_capacity(robot.links.len());
     let mut stack = vec![(root, None::<usize>, Pose::IDENTITY, None::<usize>)];
     while let Some((name, after, from, parent)) = stack.pop() {
@@ -372,6 +405,10 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, origin: &str, opts: &ModelOptions
             on_chain: on_chain.contains(name),
             parent,
             from_joint: from,
+            inertial: match urdf_links.get(name) {
+                Some(l) => inertial(origin, l)?,
+                None => Inertial::default(),
+            },
         });
         for &ji in children
             .get(name)
