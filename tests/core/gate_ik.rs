@@ -198,7 +198,7 @@ fn a_slowly_converging_valley_is_followed_to_its_reachable_end() {
     let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
         .join("assets/scenes/demo.json");
     let scene = physv2a_core::scene::Scene::load(&path).unwrap();
-    let t = crate::plan::plan_with(&scene, &Settings::default(), Method::M2);
+    let t = crate::planning::plan_with(&scene, &Settings::default(), Method::M2);
     let c = &t.candidates[37];
     let full = c
         .stages

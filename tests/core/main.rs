@@ -16,6 +16,7 @@
 mod gate_ik;
 mod kinematics;
 mod plan;
+mod planning;
 mod qgmm;
 mod reference;
 mod refine;

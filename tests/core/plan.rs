@@ -1,5 +1,6 @@
 //! The gate, score and methods on crafted and shipped scenes.
 
+use crate::planning::plan_with;
 use physv2a_core::math::{Mat3, Pose, Vec3};
 use physv2a_core::plan::{self, Method, Settings, StageId, Trace, Verdict};
 use physv2a_core::scene::{
@@ -8,21 +9,6 @@ use physv2a_core::scene::{
 
 fn scene_dir() -> std::path::PathBuf {
     std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("assets/scenes")
-}
-
-pub(crate) fn plan_with(scene: &Scene, settings: &Settings, method: Method) -> Trace {
-    plan::PlanContext::load(
-        scene,
-        std::path::Path::new("."),
-        "test",
-        settings,
-        "settings",
-    )
-    .unwrap()
-    .planner(settings)
-    .unwrap()
-    .run(scene, method)
-    .unwrap()
 }
 
 fn down() -> Mat3 {

@@ -2,11 +2,12 @@
 //! bound (bounds below 1 cm included), the objective never rises, an all-1.0 mask freezes the
 //! Cartesian trajectory, the refined trajectory passes the gate, and M3 is deterministic.
 
+use crate::planning::plan_mask;
 use physv2a_core::math::{Pose, so3};
 use physv2a_core::plan::{self, Method, Settings, Trace};
 use physv2a_core::robot::{self, Data};
 use physv2a_core::scene::Scene;
-use physv2a_core::smask::{MaskFile, PhaseMask};
+use physv2a_core::smask::PhaseMask;
 
 fn shipped(name: &str) -> Scene {
     Scene::load(
@@ -14,13 +15,6 @@ fn shipped(name: &str) -> Scene {
             .join(format!("assets/scenes/{name}.json")),
     )
     .unwrap()
-}
-
-pub(crate) fn plan_mask(scene: &Scene, s: &Settings, m: Method, mask: Option<MaskFile>) -> Trace {
-    plan::PlanContext::load(scene, std::path::Path::new("."), "test", s, "settings")
-        .unwrap()
-        .run(scene, s, m, mask)
-        .unwrap()
 }
 
 fn row_pose(r: &[f64; 7]) -> Pose {
@@ -247,7 +241,7 @@ fn a_candidate_does_not_depend_on_what_its_worker_evaluated_before() {
             let ctx = GateContext {
                 model,
                 gmm: &pc.gmm,
-                tau: pc.model_threshold,
+                tau: pc.qgmm.threshold,
                 settings: &s,
                 shell: pc.shell,
                 table_z: sc.file.table_z,

@@ -330,7 +330,7 @@ fn a_trajectory_through_the_table_is_rejected_naming_the_link() {
     // passes), the gripper's body does not.
     let low = |i: usize| 0.12 - 0.1 * (std::f64::consts::PI * i as f64 / 19.0).sin();
     let sc = scene_grasped(0.45, low, None, side());
-    let t = crate::common::plan_with(&sc, &permissive(), Method::M2);
+    let t = crate::planning::plan_with(&sc, &permissive(), Method::M2);
     let c = &t.candidates[0];
     let Verdict::Rejected {
         stage,
@@ -359,7 +359,7 @@ fn a_trajectory_through_the_table_is_rejected_naming_the_link() {
         None,
         side(),
     );
-    let t = crate::common::plan_with(&sc, &permissive(), Method::M2);
+    let t = crate::planning::plan_with(&sc, &permissive(), Method::M2);
     assert!(
         t.candidates[0].verdict.passed(),
         "{:?}",
@@ -374,7 +374,7 @@ fn a_trajectory_through_the_table_is_rejected_naming_the_link() {
         collision_stage: false,
         ..permissive()
     };
-    let t = crate::common::plan_with(&sc, &off, Method::M2);
+    let t = crate::planning::plan_with(&sc, &off, Method::M2);
     assert!(
         t.candidates[0].verdict.passed(),
         "{:?}",
@@ -391,7 +391,7 @@ fn the_held_object_is_checked_against_arm_and_table() {
         shape: Shape::Box,
         size_m: [0.04, 0.04, 0.04],
     };
-    let t = crate::common::plan_with(&scene_with(lift, Some(small)), &permissive(), Method::M2);
+    let t = crate::planning::plan_with(&scene_with(lift, Some(small)), &permissive(), Method::M2);
     let c = &t.candidates[0];
     assert!(c.verdict.passed(), "{:?}", c.stages);
     assert!(c.collision.as_ref().unwrap().object_attached);
@@ -400,7 +400,7 @@ fn the_held_object_is_checked_against_arm_and_table() {
         shape: Shape::Cylinder,
         size_m: [0.03, 0.03, 0.7],
     };
-    let t = crate::common::plan_with(&scene_with(lift, Some(pole)), &permissive(), Method::M2);
+    let t = crate::planning::plan_with(&scene_with(lift, Some(pole)), &permissive(), Method::M2);
     let c = &t.candidates[0];
     assert_eq!(
         c.verdict.stage(),

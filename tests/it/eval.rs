@@ -229,7 +229,7 @@ fn the_execution_model_fails_where_it_should() {
     let mut trials = eval::synthetic_trials(&tasks, 1, 11).unwrap();
     let s = Settings::default();
     let scene = trials.remove(0).scene;
-    let t = crate::common::plan_mask(&scene, &s, Method::M2, None);
+    let t = crate::planning::plan_mask(&scene, &s, Method::M2, None);
     let model = scene
         .robot_model(std::path::Path::new("."), "test")
         .unwrap();

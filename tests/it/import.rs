@@ -78,7 +78,7 @@ fn graspgen_import_keeps_jaw_axis_depth_and_reachability() {
         "/assets/scenes/demo.json"
     )))
     .unwrap();
-    let t = crate::common::plan_with(&demo, &Settings::default(), Method::M2);
+    let t = crate::planning::plan_with(&demo, &Settings::default(), Method::M2);
     let sel = t.selected.unwrap();
     let dir = tempfile::tempdir().unwrap();
     write_object_poses(dir.path(), &demo);
@@ -135,7 +135,7 @@ fn graspgen_import_keeps_jaw_axis_depth_and_reachability() {
         "approach axis"
     );
     // Reachable before, reachable after.
-    let t2 = crate::common::plan_with(&imported, &Settings::default(), Method::M2);
+    let t2 = crate::planning::plan_with(&imported, &Settings::default(), Method::M2);
     assert!(
         t2.candidates[0].verdict.passed(),
         "{:?}",

@@ -21,6 +21,8 @@ mod golden;
 mod gui;
 mod import;
 mod mutation;
+#[path = "../core/planning.rs"]
+mod planning;
 mod record;
 #[path = "../core/reference.rs"]
 mod reference;

@@ -39,7 +39,7 @@ fn decode(path: &std::path::Path) -> BTreeMap<String, EntityStats> {
 fn demo_trace() -> (Scene, physv2a_core::plan::Trace) {
     let path = format!("{}/assets/scenes/demo.json", env!("CARGO_MANIFEST_DIR"));
     let scene = Scene::load(std::path::Path::new(&path)).unwrap();
-    let t = crate::common::plan_with(&scene, &Settings::default(), Method::M2);
+    let t = crate::planning::plan_with(&scene, &Settings::default(), Method::M2);
     (scene, t)
 }
 
@@ -142,7 +142,7 @@ fn a_scene_without_selection_still_records() {
         kappa_safe: 1.0001,
         ..Settings::default()
     };
-    let t = crate::common::plan_with(&scene, &st, Method::M2);
+    let t = crate::planning::plan_with(&scene, &st, Method::M2);
     assert!(t.selected.is_none());
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("none.rrd");

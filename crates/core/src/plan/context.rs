@@ -23,12 +23,11 @@ use crate::smask::MaskFile;
 pub struct PlanContext {
     /// The robot.
     pub model: Model,
-    /// The QGMM model file (metadata, τ).
+    /// The QGMM model file (metadata, and the model's τ, which a run's `settings.qgmm_threshold`
+    /// overrides).
     pub qgmm: QgmmFile,
     /// The QGMM prior itself.
     pub gmm: Gmm,
-    /// The model's τ (a run's `settings.qgmm_threshold` overrides it).
-    pub model_threshold: f64,
     /// The workspace shell, sampled once with the settings the context was built with.
     pub shell: Shell,
     /// The home the context's settings name, resolved against the model.
@@ -47,7 +46,6 @@ impl PlanContext {
         let (qgmm, gmm) = super::load_qgmm_named(&model, settings, settings_src)?;
         let shell = Shell::sample(&model, settings.workspace.reach_samples, settings.seed);
         Ok(Self {
-            model_threshold: qgmm.threshold,
             model,
             qgmm,
             gmm,
@@ -83,7 +81,7 @@ impl PlanContext {
         Ok(Planner {
             model: &self.model,
             gmm: &self.gmm,
-            model_threshold: self.model_threshold,
+            model_threshold: self.qgmm.threshold,
             settings,
             shell: self.shell,
             home,
@@ -171,12 +169,5 @@ impl Pipeline {
             }
         };
         planner.finish_with_mask(&self.scene, gate, mask)
-    }
-
-    /// True when a run with `settings` and `method` would reuse the gate's trace.
-    pub fn gate_cached(&self, settings: &Settings, method: Method) -> bool {
-        self.gate
-            .lock()
-            .is_ok_and(|g| matches!(&*g, Some((s, m, _)) if s == settings && *m == method))
     }
 }
