@@ -14,20 +14,28 @@ use std::hint::black_box;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use physv2a_core::plan::collision::CollisionContext;
 use physv2a_core::plan::{self, Method, Settings};
-use physv2a_core::robot::collision::{closest, place};
+use physv2a_core::robot::collision::{GeometryData, MeshSearch, closest, place};
 use physv2a_core::robot::{Data, Model, Robot, TipChoice};
 use physv2a_core::scene::Scene;
 
-fn per_waypoint(ctx: &CollisionContext, model: &Model, data: &mut Data, qs: &[Vec<f64>]) -> f64 {
+fn per_waypoint(
+    ctx: &CollisionContext,
+    model: &Model,
+    data: &mut Data,
+    gdata: &mut GeometryData,
+    qs: &[Vec<f64>],
+) -> f64 {
     let mut acc = 0.0;
+    let geometry = &ctx.geometry;
     for (t, q) in qs.iter().enumerate() {
-        place(model, data, q);
+        place(model, geometry, data, gdata, q);
         if let Some(c) = closest(
-            model,
+            geometry,
             &ctx.setup,
             None,
             &ctx.rule(t % ctx.split.frames),
             data,
+            gdata,
         ) {
             acc += c.clearance();
         }
@@ -56,6 +64,7 @@ fn bench(c: &mut Criterion) {
             &path,
             &settings,
             "settings",
+            &physv2a_core::robot::collision::MeshSearch::from_env(),
         )
         .unwrap();
         let model = &pc.model;
@@ -72,16 +81,17 @@ fn bench(c: &mut Criterion) {
             .filter(|j| j.len() == scene.times.len())
             .flatten()
             .collect();
-        let ctx = CollisionContext::new(model, &settings, &scene, t.table_z, "bench")
+        let ctx = CollisionContext::new(model, &pc.geometry, &settings, &scene, t.table_z, "bench")
             .unwrap()
             .unwrap();
         let mut data = Data::new(model);
+        let mut gdata = GeometryData::new(&pc.geometry);
         g.throughput(Throughput::Elements(qs.len() as u64));
         let mode = if all_stages { "all stages" } else { "gate" };
         g.bench_function(
             format!("rm75 {name} {mode} ({} waypoints)", qs.len()),
             |b| {
-                b.iter(|| black_box(per_waypoint(&ctx, model, &mut data, &qs)));
+                b.iter(|| black_box(per_waypoint(&ctx, model, &mut data, &mut gdata, &qs)));
             },
         );
     }
@@ -93,10 +103,13 @@ fn bench(c: &mut Criterion) {
     let scene = Scene::load(std::path::Path::new(&path)).unwrap();
     for robot in ["rm75", "panda"] {
         use rand::SeedableRng as _;
-        let model = Robot::load(robot, &TipChoice::Default).unwrap();
-        let ctx = CollisionContext::new(&model, &settings, &scene, 0.0, "bench")
+        let spec = Robot::resolve(robot).unwrap();
+        let model = spec.build(&TipChoice::Default).unwrap();
+        let geometry = std::sync::Arc::new(spec.geometry(&model, &MeshSearch::from_env()).unwrap());
+        let ctx = CollisionContext::new(&model, &geometry, &settings, &scene, 0.0, "bench")
             .unwrap()
             .unwrap();
+        let mut gdata = GeometryData::new(&geometry);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let qs: Vec<Vec<f64>> = (0..1000)
             .map(|_| {
@@ -108,7 +121,7 @@ fn bench(c: &mut Criterion) {
         let mut data = Data::new(&model);
         g.throughput(Throughput::Elements(qs.len() as u64));
         g.bench_function(format!("{robot} random (1000 configurations)"), |b| {
-            b.iter(|| black_box(per_waypoint(&ctx, &model, &mut data, &qs)));
+            b.iter(|| black_box(per_waypoint(&ctx, &model, &mut data, &mut gdata, &qs)));
         });
     }
     g.finish();

@@ -29,6 +29,7 @@ fn bench(c: &mut Criterion) {
             &path,
             &settings,
             "settings",
+            &physv2a_core::robot::collision::MeshSearch::from_env(),
         )
         .unwrap();
         let planner = ctx.planner(&settings).unwrap();

@@ -8,6 +8,7 @@ use anyhow::Result;
 use clap::ValueEnum;
 
 use physv2a_core::plan::{self, Method, Settings, Trace};
+use physv2a_core::robot::collision::MeshSearch;
 use physv2a_core::scene::Scene;
 use physv2a_core::smask::{self, MaskFile};
 
@@ -54,7 +55,9 @@ pub(crate) fn load_settings(path: Option<&Path>) -> Result<Settings> {
 }
 
 /// Plans a loaded scene with `method` and the S-Mask `mask` (m3 without one uses the offline
-/// heuristic provider).
+/// heuristic provider). Returns the robot's context with the trace (the recorder draws that
+/// robot).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn plan_scene(
     scene: &Scene,
     scene_src: &str,
@@ -63,9 +66,11 @@ pub(crate) fn plan_scene(
     settings_src: &str,
     method: Method,
     mask: Option<physv2a_core::smask::MaskFile>,
-) -> Result<Trace> {
-    let ctx = plan::PlanContext::load(scene, base_dir, scene_src, settings, settings_src)?;
-    Ok(ctx.run(scene, settings, method, mask)?)
+    search: &MeshSearch,
+) -> Result<(plan::PlanContext, Trace)> {
+    let ctx = plan::PlanContext::load(scene, base_dir, scene_src, settings, settings_src, search)?;
+    let trace = ctx.run(scene, settings, method, mask)?;
+    Ok((ctx, trace))
 }
 
 /// The mask for `run --smask SPEC`: `heuristic`, `vlm`, or a mask file (validated for the

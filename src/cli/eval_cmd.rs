@@ -73,7 +73,7 @@ fn scene_trials(dir: &Path) -> Result<Vec<TrialScene>> {
     Ok(out)
 }
 
-pub(crate) fn run(a: &EvalArgs) -> Result<()> {
+pub(crate) fn run(a: &EvalArgs, search: &physv2a_core::robot::collision::MeshSearch) -> Result<()> {
     let settings = super::common::load_settings(a.settings.as_deref())?;
     if a.trials == 0 || a.trials > 10_000 {
         return Err(bad(format!(
@@ -150,6 +150,7 @@ pub(crate) fn run(a: &EvalArgs) -> Result<()> {
         settings: &settings,
         seed: a.seed,
         base_dir: &base,
+        mesh_search: search,
     };
     let started = std::time::Instant::now();
     let results = eval::evaluate(&trials, &cfg, &mask_for, &|| bar.inc(1))?;

@@ -34,7 +34,7 @@ pub(crate) struct GuiArgs {
     annotator: Option<String>,
 }
 
-pub(crate) fn run(a: &GuiArgs) -> Result<()> {
+pub(crate) fn run(a: &GuiArgs, search: &physv2a_core::robot::collision::MeshSearch) -> Result<()> {
     if let Some(dir) = &a.annotate {
         let name = a.annotator.as_deref().unwrap_or_default();
         physv2a_panel::annotate::run(dir, name)?;
@@ -82,7 +82,7 @@ pub(crate) fn run(a: &GuiArgs) -> Result<()> {
             (scene, p.display().to_string(), base, settings, method, mask)
         }
     };
-    let ws = physv2a_panel::workspace(scene, &base, &src, &settings)?;
+    let ws = physv2a_panel::workspace(scene, &base, &src, &settings, search)?;
     let port = (a.serve_port != 0).then_some(a.serve_port);
     physv2a_panel::run(ws, settings, method, mask, a.session_name.clone(), port)?;
     Ok(())

@@ -175,28 +175,36 @@ pub(crate) fn main() -> ExitCode {
             .num_threads(n)
             .build_global();
     }
-    {
-        let mut search = physv2a_core::robot::collision::mesh_search();
+    // Where collision meshes are found: `--package-path` first, then `ROS_PACKAGE_PATH`.
+    let search = {
+        let mut s = physv2a_core::robot::collision::MeshSearch::from_env();
         let mut paths = cli.package_path.clone();
-        paths.append(&mut search.package_paths);
-        search.package_paths = paths;
-        search.skip_missing = cli.skip_missing_meshes;
-        physv2a_core::robot::collision::set_mesh_search(search);
-    }
+        paths.append(&mut s.package_paths);
+        s.package_paths = paths;
+        s.skip_missing = cli.skip_missing_meshes;
+        s
+    };
     let result = match cli.command {
-        Command::Robot(cmd) => robot_cmd::run(cmd),
+        Command::Robot(cmd) => robot_cmd::run(cmd, &search),
         Command::Qgmm(cmd) => qgmm_cmd::run(cmd),
-        Command::Run(a) => run_cmd::run(&a),
-        Command::Eval(a) => eval_cmd::run(&a),
-        Command::Gui(a) => gui_cmd::run(&a),
-        Command::Demo { viewer } => session_cmd::demo(&viewer),
+        Command::Run(a) => run_cmd::run(&a, &search),
+        Command::Eval(a) => eval_cmd::run(&a, &search),
+        Command::Gui(a) => gui_cmd::run(&a, &search),
+        Command::Demo { viewer } => session_cmd::demo(&viewer, &search),
         Command::Replay {
             session,
             record,
             trace,
             json,
             viewer,
-        } => session_cmd::replay(&session, record.as_deref(), trace.as_deref(), json, &viewer),
+        } => session_cmd::replay(
+            &session,
+            record.as_deref(),
+            trace.as_deref(),
+            json,
+            &viewer,
+            &search,
+        ),
         Command::Settings => run_cmd::settings_cmd(),
         Command::Scene(cmd) => scene_cmd::scene(cmd),
         Command::Smask(cmd) => smask_cmd::run(cmd),

@@ -9,7 +9,7 @@ use anyhow::{Context as _, bail};
 use clap::Args;
 
 use physv2a_core::plan::Trace;
-use physv2a_core::robot::Robot;
+use physv2a_core::robot::RobotView;
 use physv2a_core::session::Session;
 
 /// Viewer options shared by `run`, `demo` and `replay`.
@@ -33,21 +33,19 @@ pub(crate) struct ViewerArgs {
     pub(crate) spawn: bool,
 }
 
-fn robot_spec(trace: &Trace) -> Option<physv2a_core::robot::RobotSpec> {
-    Robot::resolve(&trace.robot.origin).ok()
-}
-
-/// Writes `path` (atomically) and feeds any live viewer requested.
+/// Writes `path` (atomically) and feeds any live viewer requested; `robot` is the one the trace
+/// was planned with.
 pub(crate) fn emit(
     trace: &Trace,
+    robot: RobotView<'_>,
     path: Option<&Path>,
     recording_id: &str,
     v: &ViewerArgs,
 ) -> Result<()> {
-    let spec = robot_spec(trace);
+    let spec = Some(robot);
     if let Some(p) = path {
         let t = std::time::Instant::now();
-        physv2a_record::save_rrd(trace, spec.as_ref(), p, recording_id)?;
+        physv2a_record::save_rrd(trace, spec, p, recording_id)?;
         let size = std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
         eprintln!(
             "recorded {} ({:.1} kB) in {:.0} ms",
@@ -60,7 +58,7 @@ pub(crate) fn emit(
         check_viewer(url)?;
         let rec = physv2a_record::builder(trace, recording_id).connect_grpc_opts(url.clone())?;
         rec.set_log_time_enabled(false);
-        physv2a_record::record(&rec, trace, spec.as_ref())?;
+        physv2a_record::record(&rec, trace, spec)?;
         rec.flush_with_timeout(Duration::from_secs(5))
             .context("streaming to the viewer")?;
         eprintln!("streamed to {url}");
@@ -73,7 +71,7 @@ pub(crate) fn emit(
         } else {
             let rec = physv2a_record::builder(trace, recording_id).spawn()?;
             rec.set_log_time_enabled(false);
-            physv2a_record::record(&rec, trace, spec.as_ref())?;
+            physv2a_record::record(&rec, trace, spec)?;
             rec.flush_with_timeout(Duration::from_secs(5))
                 .context("streaming to the spawned viewer")?;
             eprintln!("streamed to the spawned viewer");
@@ -87,7 +85,7 @@ pub(crate) fn emit(
         )?;
         let rec = physv2a_record::builder(trace, recording_id).set_sinks((sink,))?;
         rec.set_log_time_enabled(false);
-        physv2a_record::record(&rec, trace, spec.as_ref())?;
+        physv2a_record::record(&rec, trace, spec)?;
         let _ignored = rec.flush_with_timeout(Duration::from_secs(2));
         eprintln!(
             "serving on rerun+http://127.0.0.1:{}/proxy — open it with `rerun --connect rerun+http://127.0.0.1:{}/proxy`; {}",
@@ -156,15 +154,15 @@ pub(crate) fn load_session(path: &Path) -> Result<Session> {
 pub(crate) fn save_session_pair(
     path: &Path,
     session: &mut Session,
-    trace_for_rrd: Option<&physv2a_core::plan::Trace>,
+    trace_for_rrd: Option<(&physv2a_core::plan::Trace, RobotView<'_>)>,
 ) -> Result<()> {
-    if let Some(trace) = trace_for_rrd {
+    if let Some((trace, robot)) = trace_for_rrd {
         let rid = session.recording_id();
-        let spec = robot_spec(trace);
+        let spec = Some(robot);
         let rrd = physv2a_core::session::rrd_path(path);
         let t = std::time::Instant::now();
         session.save_pair(path, Some(&rrd), |p| {
-            physv2a_record::save_rrd(trace, spec.as_ref(), p, &rid)
+            physv2a_record::save_rrd(trace, spec, p, &rid)
         })?;
         let size = std::fs::metadata(&rrd).map(|m| m.len()).unwrap_or(0);
         eprintln!(

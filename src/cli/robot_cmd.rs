@@ -5,6 +5,7 @@ use clap::{Args, Subcommand};
 use serde_json::json;
 
 use super::args::{parse_n, parse_pose};
+use physv2a_core::robot::collision::{GeometryModel, MeshSearch};
 use physv2a_core::robot::{self, Data, IkOptions, Model, Robot, TipChoice};
 
 #[derive(Subcommand, Debug)]
@@ -92,13 +93,25 @@ pub(crate) struct RobotArg {
 }
 
 impl RobotArg {
-    fn model(&self) -> Result<Model> {
-        let tip = match (&self.tip, self.no_tcp) {
+    fn tip(&self) -> TipChoice {
+        match (&self.tip, self.no_tcp) {
             (Some(l), _) => TipChoice::Link(l.clone()),
             (None, true) => TipChoice::DefaultNoTcp,
             (None, false) => TipChoice::Default,
-        };
-        Ok(Robot::load(&self.robot, &tip)?)
+        }
+    }
+
+    /// The kinematic chain (no geometry: FK and IK need no meshes).
+    fn model(&self) -> Result<Model> {
+        Ok(Robot::load(&self.robot, &self.tip())?)
+    }
+
+    /// The chain and its collision geometry, meshes found through `search`.
+    fn with_geometry(&self, search: &MeshSearch) -> Result<(Model, GeometryModel)> {
+        let spec = Robot::resolve(&self.robot)?;
+        let model = spec.build(&self.tip())?;
+        let geometry = spec.geometry(&model, search)?;
+        Ok((model, geometry))
     }
 }
 
@@ -121,15 +134,21 @@ fn fmt_vec(v: &[f64]) -> String {
     format!("[{}]", parts.join(", "))
 }
 
-pub(crate) fn run(cmd: RobotCmd) -> Result<()> {
+pub(crate) fn run(cmd: RobotCmd, search: &MeshSearch) -> Result<()> {
     match cmd {
-        RobotCmd::Info { robot: r, json } => info(&r.model()?, json),
+        RobotCmd::Info { robot: r, json } => {
+            let (model, geometry) = r.with_geometry(search)?;
+            info(&model, &geometry, json)
+        }
         RobotCmd::Collide {
             robot: r,
             q,
             table_z,
             json,
-        } => collide(&r.model()?, &q, table_z, json),
+        } => {
+            let (model, geometry) = r.with_geometry(search)?;
+            collide(&model, &geometry, &q, table_z, json)
+        }
         RobotCmd::Fk { robot: r, q, json } => {
             let model = r.model()?;
             let q = q_arg(&model, &q)?;
@@ -247,8 +266,8 @@ pub(crate) fn run(cmd: RobotCmd) -> Result<()> {
     }
 }
 
-fn info(model: &Model, json: bool) -> Result<()> {
-    for w in &model.collision.warnings {
+fn info(model: &Model, geometry: &GeometryModel, json: bool) -> Result<()> {
+    for w in &geometry.warnings {
         eprintln!("warning: {w}");
     }
     let mut data = Data::new(model);
@@ -272,7 +291,7 @@ fn info(model: &Model, json: bool) -> Result<()> {
             })
         })
         .collect();
-    let allowed = model.allowed_collisions();
+    let allowed = geometry.allowed_collisions();
     if json {
         return print_json(&json!({
             "name": model.name,
@@ -289,7 +308,7 @@ fn info(model: &Model, json: bool) -> Result<()> {
             "joints": joints,
             "links": model.links.iter().map(|l| &l.name).collect::<Vec<_>>(),
             "collision": {
-                "bodies": model.collision.bodies.iter().zip(model.collision.labels()).map(|(b, label)| json!({
+                "bodies": geometry.bodies.iter().zip(geometry.labels()).map(|(b, label)| json!({
                     "label": label,
                     "link": b.link,
                     "geometry": b.geometry,
@@ -299,7 +318,7 @@ fn info(model: &Model, json: bool) -> Result<()> {
                     },
                     "tool": b.tool,
                 })).collect::<Vec<_>>(),
-                "skipped_links": model.collision.skipped,
+                "skipped_links": geometry.skipped,
                 "disabled_pairs": allowed.disabled,
                 "checked_pairs": allowed.checked,
                 "samples": allowed.samples,
@@ -340,8 +359,8 @@ fn info(model: &Model, json: bool) -> Result<()> {
         );
     }
     println!("FK at q = 0: position {}", fmt_vec(t.pos.as_slice()));
-    println!("collision bodies ({}):", model.collision.bodies.len());
-    for (b, label) in model.collision.bodies.iter().zip(model.collision.labels()) {
+    println!("collision bodies ({}):", geometry.bodies.len());
+    for (b, label) in geometry.bodies.iter().zip(geometry.labels()) {
         println!(
             "  {:<24} {}{} at {}",
             label,
@@ -350,7 +369,7 @@ fn info(model: &Model, json: bool) -> Result<()> {
             fmt_vec(b.origin.pos.as_slice())
         );
     }
-    for l in &model.collision.skipped {
+    for l in &geometry.skipped {
         println!("  {l:<24} skipped (mesh missing)");
     }
     println!(
@@ -368,22 +387,27 @@ fn info(model: &Model, json: bool) -> Result<()> {
     Ok(())
 }
 
-fn collide(model: &Model, q: &str, table_z: f64, json: bool) -> Result<()> {
+fn collide(
+    model: &Model,
+    geometry: &GeometryModel,
+    q: &str,
+    table_z: f64,
+    json: bool,
+) -> Result<()> {
     use physv2a_core::robot::collision::{CollisionSetup, all_distances};
     if !table_z.is_finite() {
         return Err(super::common::bad("--table-z: not finite"));
     }
     let q = q_arg(model, q)?;
-    let allowed = model.allowed_collisions();
-    let setup = CollisionSetup::new(model, allowed.checked_links(), table_z, 0.0, 0.0);
-    let d = all_distances(model, &setup, &q);
+    let allowed = geometry.allowed_collisions();
+    let setup = CollisionSetup::new(model, geometry, allowed.checked_links(), table_z, 0.0, 0.0);
+    let d = all_distances(model, geometry, &setup, &q);
     if json {
-        let frames = physv2a_core::robot::collision::body_frames(model, &q);
-        let bodies: Vec<_> = model
-            .collision
+        let frames = physv2a_core::robot::collision::body_frames(model, geometry, &q);
+        let bodies: Vec<_> = geometry
             .bodies
             .iter()
-            .zip(model.collision.labels())
+            .zip(geometry.labels())
             .zip(&frames)
             .map(|((b, label), f)| {
                 json!({

@@ -8,7 +8,9 @@ use serde_json::json;
 
 use super::common::{MethodArg, bad, load_settings, plan_scene, resolve_mask};
 use physv2a_core::plan::{self, Settings, Trace};
+use physv2a_core::robot::collision::MeshSearch;
 use physv2a_core::scene::Scene;
+use physv2a_core::view::fmt_value as fmt_num;
 
 #[derive(Args, Debug)]
 pub(crate) struct RunArgs {
@@ -131,16 +133,6 @@ fn export(
     }
     eprintln!("exported candidate #{} ({} waypoints) to {name}", c.id, n);
     Ok(())
-}
-
-fn fmt_num(v: f64) -> String {
-    if !v.is_finite() {
-        format!("{v}")
-    } else if v.abs() >= 1000.0 || (v != 0.0 && v.abs() < 1e-3) {
-        format!("{v:.3e}")
-    } else {
-        format!("{v:.4}")
-    }
 }
 
 pub(crate) fn summary_json(t: &Trace) -> serde_json::Value {
@@ -347,7 +339,7 @@ pub(crate) fn print_human(t: &Trace) {
     println!("timings (ms): {}", tm.join(", "));
 }
 
-pub(crate) fn run(a: &RunArgs) -> Result<()> {
+pub(crate) fn run(a: &RunArgs, search: &MeshSearch) -> Result<()> {
     let mut settings = load_settings(a.settings.as_deref())?;
     if a.all_stages {
         settings.all_stages = true;
@@ -364,7 +356,7 @@ pub(crate) fn run(a: &RunArgs) -> Result<()> {
         .as_deref()
         .map(|spec| resolve_mask(spec, &scene, &a.scene, &settings))
         .transpose()?;
-    let trace = plan_scene(
+    let (ctx, trace) = plan_scene(
         &scene,
         &src,
         &base,
@@ -372,13 +364,13 @@ pub(crate) fn run(a: &RunArgs) -> Result<()> {
         &settings_src,
         a.method.into(),
         mask.clone(),
+        search,
     )?;
     if let Some(p) = &a.trace {
         physv2a_core::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
     }
     if let (Some(kind), Some(out)) = (a.export, &a.out) {
-        let model = scene.robot_model(&base, &src)?;
-        export(&trace, &model, kind, out, a.period_ms)?;
+        export(&trace, &ctx.model, kind, out, a.period_ms)?;
     }
     if a.record.is_some() || a.viewer.serve || a.viewer.connect.is_some() || a.viewer.spawn {
         let mut session = physv2a_core::session::Session::new(
@@ -391,6 +383,7 @@ pub(crate) fn run(a: &RunArgs) -> Result<()> {
         session.mask = trace.smask.as_ref().map(|m| m.mask.clone());
         super::record_cmd::emit(
             &trace,
+            ctx.robot(),
             a.record.as_deref(),
             &session.recording_id(),
             &a.viewer,

@@ -5,6 +5,7 @@ use std::path::Path;
 use anyhow::{Context as _, Result};
 
 use physv2a_core::plan::{Method, Settings};
+use physv2a_core::robot::collision::MeshSearch;
 use physv2a_core::scene::Scene;
 
 use super::common::plan_scene;
@@ -14,13 +15,13 @@ use super::run_cmd::{print_human, summary_json};
 pub(crate) const DEMO_SCENE: &str = include_str!("../../assets/scenes/demo.json");
 
 /// Runs the shipped demo scene; writes `sessions/demo.rrd` and `sessions/demo.session.json`.
-pub(crate) fn demo(viewer: &super::record_cmd::ViewerArgs) -> Result<()> {
+pub(crate) fn demo(viewer: &super::record_cmd::ViewerArgs, search: &MeshSearch) -> Result<()> {
     let scene =
         Scene::parse(DEMO_SCENE, "assets/scenes/demo.json").context("the shipped demo scene")?;
     let settings = Settings::default();
     // The full pipeline (M3) with the heuristic S-Mask (offline, deterministic).
     let mask = physv2a_core::smask::suggest_heuristic(&scene)?;
-    let trace = plan_scene(
+    let (ctx, trace) = plan_scene(
         &scene,
         "assets/scenes/demo.json",
         Path::new("."),
@@ -28,6 +29,7 @@ pub(crate) fn demo(viewer: &super::record_cmd::ViewerArgs) -> Result<()> {
         "default settings",
         Method::M3,
         Some(mask.clone()),
+        search,
     )?;
     print_human(&trace);
     let mut session = physv2a_core::session::Session::new(
@@ -41,9 +43,9 @@ pub(crate) fn demo(viewer: &super::record_cmd::ViewerArgs) -> Result<()> {
     super::record_cmd::save_session_pair(
         &dir.join("demo.session.json"),
         &mut session,
-        Some(&trace),
+        Some((&trace, ctx.robot())),
     )?;
-    super::record_cmd::emit(&trace, None, &session.recording_id(), viewer)?;
+    super::record_cmd::emit(&trace, ctx.robot(), None, &session.recording_id(), viewer)?;
     println!("session: {}", dir.join("demo.session.json").display());
     Ok(())
 }
@@ -55,13 +57,14 @@ pub(crate) fn replay(
     trace_out: Option<&Path>,
     json: bool,
     viewer: &super::record_cmd::ViewerArgs,
+    search: &MeshSearch,
 ) -> Result<()> {
     let session = super::record_cmd::load_session(path)?;
     let src = path.display().to_string();
     let scene = Scene::from_file(session.scene.clone(), &src, &session.scene_id)?;
     let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     // The stored mask, as it was: no provider is called.
-    let trace = plan_scene(
+    let (ctx, trace) = plan_scene(
         &scene,
         &src,
         &base,
@@ -69,6 +72,7 @@ pub(crate) fn replay(
         &src,
         session.method,
         session.mask.clone(),
+        search,
     )?;
     if let Some(p) = trace_out {
         physv2a_core::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
@@ -79,7 +83,13 @@ pub(crate) fn replay(
         if !session.timings_ms.is_empty() {
             recorded.timings_ms = session.timings_ms.clone();
         }
-        super::record_cmd::emit(&recorded, record, &session.recording_id(), viewer)?;
+        super::record_cmd::emit(
+            &recorded,
+            ctx.robot(),
+            record,
+            &session.recording_id(),
+            viewer,
+        )?;
     }
     if json {
         println!("{}", serde_json::to_string(&summary_json(&trace))?);

@@ -2,6 +2,7 @@
 //! with `#[path]`): a run of one scene through the pipeline object.
 
 use physv2a_core::plan::{Method, PlanContext, Settings, Trace};
+use physv2a_core::robot::collision::MeshSearch;
 use physv2a_core::scene::Scene;
 use physv2a_core::smask::MaskFile;
 
@@ -13,6 +14,7 @@ pub(crate) fn plan_with(scene: &Scene, settings: &Settings, method: Method) -> T
         "test",
         settings,
         "settings",
+        &MeshSearch::from_env(),
     )
     .unwrap()
     .planner(settings)
@@ -23,8 +25,15 @@ pub(crate) fn plan_with(scene: &Scene, settings: &Settings, method: Method) -> T
 
 /// Runs `method` on `scene` with the S-Mask `mask` (refining when the method refines).
 pub(crate) fn plan_mask(scene: &Scene, s: &Settings, m: Method, mask: Option<MaskFile>) -> Trace {
-    PlanContext::load(scene, std::path::Path::new("."), "test", s, "settings")
-        .unwrap()
-        .run(scene, s, m, mask)
-        .unwrap()
+    PlanContext::load(
+        scene,
+        std::path::Path::new("."),
+        "test",
+        s,
+        "settings",
+        &MeshSearch::from_env(),
+    )
+    .unwrap()
+    .run(scene, s, m, mask)
+    .unwrap()
 }

@@ -235,8 +235,15 @@ fn a_candidate_does_not_depend_on_what_its_worker_evaluated_before() {
                 all_stages: all,
                 ..Settings::default()
             };
-            let pc = plan::PlanContext::load(&sc, std::path::Path::new("."), "test", &s, "test")
-                .unwrap();
+            let pc = plan::PlanContext::load(
+                &sc,
+                std::path::Path::new("."),
+                "test",
+                &s,
+                "test",
+                &physv2a_core::robot::collision::MeshSearch::from_env(),
+            )
+            .unwrap();
             let model = &pc.model;
             let ctx = GateContext {
                 model,
@@ -250,6 +257,7 @@ fn a_candidate_does_not_depend_on_what_its_worker_evaluated_before() {
                 home: pc.home.clone(),
                 collision: plan::collision::CollisionContext::new(
                     model,
+                    &pc.geometry,
                     &s,
                     &sc,
                     sc.file.table_z,

@@ -4,7 +4,9 @@
 
 use physv2a_core::math::{Mat3, Pose, Vec3};
 use physv2a_core::plan::{Method, Settings, StageId, Verdict};
-use physv2a_core::robot::collision::{CollisionSetup, DisabledReason, PairDistance, all_distances};
+use physv2a_core::robot::collision::{
+    CollisionSetup, DisabledReason, GeometryModel, MeshSearch, PairDistance, all_distances,
+};
 use physv2a_core::robot::{Model, Robot, TipChoice};
 use physv2a_core::scene::{
     GraspFile, ObjectFile, PoseFile, RobotFile, SCHEMA_VERSION, Scene, SceneFile, Shape, TaskFile,
@@ -13,13 +15,16 @@ use physv2a_core::scene::{
 
 use crate::common::{asset, run};
 
-fn model(name: &str) -> Model {
-    Robot::load(name, &TipChoice::Default).unwrap()
+fn model(name: &str) -> (Model, GeometryModel) {
+    let spec = Robot::resolve(name).unwrap();
+    let m = spec.build(&TipChoice::Default).unwrap();
+    let g = spec.geometry(&m, &MeshSearch::from_env()).unwrap();
+    (m, g)
 }
 
-fn distances(m: &Model, q: &[f64]) -> Vec<PairDistance> {
-    let checked = m.allowed_collisions().checked_links();
-    all_distances(m, &CollisionSetup::new(m, checked, 0.0, 0.0, 0.0), q)
+fn distances((m, g): &(Model, GeometryModel), q: &[f64]) -> Vec<PairDistance> {
+    let checked = g.allowed_collisions().checked_links();
+    all_distances(m, g, &CollisionSetup::new(m, g, checked, 0.0, 0.0, 0.0), q)
 }
 
 fn pair<'a>(d: &'a [PairDistance], a: &str, b: &str) -> &'a PairDistance {
@@ -92,8 +97,8 @@ fn distances_match_analytic_values() {
 #[test]
 fn allowed_pairs_follow_moveits_rules() {
     for name in ["rm75", "panda"] {
-        let m = model(name);
-        let a = m.allowed_collisions();
+        let (m, g) = model(name);
+        let a = g.allowed_collisions();
         // Parent/child links are never checked.
         for j in &m.joints {
             assert!(
@@ -112,11 +117,11 @@ fn allowed_pairs_follow_moveits_rules() {
         );
         assert!(!a.checked.is_empty());
         // Seeded: identical when computed again.
-        let again = physv2a_core::robot::collision::allowed::compute(&m);
+        let again = physv2a_core::robot::collision::allowed::compute(&m, &g);
         assert_eq!(again.checked, a.checked);
     }
     // The elbow-into-base pairs stay checked on the RM75.
-    let rm = model("rm75");
+    let (_, rm) = model("rm75");
     let c = &rm.allowed_collisions().checked;
     for l in ["link_4", "link_6", "tcp"] {
         assert!(c.iter().any(|[a, b]| a == "base_link" && b == l), "{c:?}");
@@ -188,6 +193,90 @@ fn mesh_urdf_resolves_package_paths_and_hulls() {
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("warning") && err.contains("link2"), "{err}");
     assert!(out.contains("link2") && out.contains("skipped"), "{out}");
+    // Kinematics reads no geometry: FK works without the mesh (and without a warning), and
+    // equals FK of the copy whose mesh is found.
+    let fk = |extra: &[&str]| {
+        let mut args = vec!["robot", "fk", moved, "--q", "0.3,-0.2", "--json"];
+        args.extend_from_slice(extra);
+        let (code, out, err) = run(&args);
+        assert_eq!(code, 0, "{err}");
+        assert!(!err.contains("warning"), "{err}");
+        out
+    };
+    let dof = {
+        let (_, out, _) = run(&["robot", "info", moved, "--package-path", &pkg, "--json"]);
+        serde_json::from_str::<serde_json::Value>(&out).unwrap()["dof"]
+            .as_u64()
+            .unwrap()
+    };
+    assert_eq!(dof, 2, "the fixture's chain has two joints");
+    assert_eq!(fk(&[]), fk(&["--package-path", &pkg]));
+}
+
+#[test]
+fn the_trace_carries_the_bodies_the_recorder_draws() {
+    use physv2a_core::plan::PlanContext;
+    use physv2a_core::plan::candidate::pose_row;
+    use physv2a_core::robot::collision::body_frames;
+    let path = asset("scenes/tray.json");
+    let scene = Scene::load(std::path::Path::new(&path)).unwrap();
+    let s = Settings::default();
+    let ctx = PlanContext::load(
+        &scene,
+        std::path::Path::new("."),
+        &path,
+        &s,
+        "settings",
+        &MeshSearch::from_env(),
+    )
+    .unwrap();
+    let t = ctx.run(&scene, &s, Method::M3, None).unwrap();
+    let track = t.bodies.as_ref().expect("collision stage on: body track");
+    let joints = t.executed_joints().unwrap();
+    assert_eq!(track.frames.len(), joints.len());
+    assert_eq!(track.labels, ctx.geometry.labels());
+    for (q, rows) in joints.iter().zip(&track.frames) {
+        let want: Vec<[f64; 7]> = body_frames(&ctx.model, &ctx.geometry, q)
+            .iter()
+            .map(pose_row)
+            .collect();
+        assert_eq!(rows, &want);
+    }
+    // Every collision witness carries its robot bodies' frames at its waypoint.
+    let mut seen = 0;
+    for c in &t.candidates {
+        let (Some(w), Some(js)) = (
+            c.collision.as_ref().and_then(|x| x.worst.as_ref()),
+            &c.joints,
+        ) else {
+            continue;
+        };
+        let frames = body_frames(&ctx.model, &ctx.geometry, &js[w.frame]);
+        let labels = ctx.geometry.labels();
+        for (name, pose) in [(&w.a, w.pose_a), (&w.b, w.pose_b)] {
+            match labels.iter().position(|l| l == name) {
+                Some(i) => {
+                    let p = pose.unwrap_or_else(|| panic!("#{}: no pose of {name}", c.id));
+                    let want = pose_row(&frames[i]);
+                    assert!(p.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-12));
+                    seen += 1;
+                }
+                None => assert!(pose.is_none(), "#{}: {name} is not a body", c.id),
+            }
+        }
+    }
+    assert!(seen > 0);
+    // Off: no track.
+    let off = Settings {
+        collision_stage: false,
+        ..s.clone()
+    };
+    assert!(
+        ctx.run(&scene, &off, Method::M3, None)
+            .unwrap()
+            .bodies
+            .is_none()
+    );
 }
 
 fn write_urdf(dir: &std::path::Path, geometry: &str) -> String {

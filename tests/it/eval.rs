@@ -23,6 +23,7 @@ fn results(threads: usize) -> Vec<eval::TrialResult> {
         settings: &s,
         seed: 7,
         base_dir: std::path::Path::new("."),
+        mesh_search: &physv2a_core::robot::collision::MeshSearch::from_env(),
     };
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -230,10 +231,15 @@ fn the_execution_model_fails_where_it_should() {
     let s = Settings::default();
     let scene = trials.remove(0).scene;
     let t = crate::planning::plan_mask(&scene, &s, Method::M2, None);
-    let model = scene
-        .robot_model(std::path::Path::new("."), "test")
+    let (_, model, geometry) = scene
+        .robot(
+            std::path::Path::new("."),
+            "test",
+            &physv2a_core::robot::collision::MeshSearch::from_env(),
+        )
         .unwrap();
-    let ok = eval::execution::execute(&scene, &model, &t, 1);
+    let geometry = std::sync::Arc::new(geometry);
+    let ok = eval::execution::execute(&scene, &model, &geometry, &t, 1);
     if t.selected.is_none() {
         assert_eq!(ok.failure_kind.as_deref(), Some("no_selection"));
         return;
@@ -253,7 +259,7 @@ fn the_execution_model_fails_where_it_should() {
     {
         p[0] += 0.05;
     }
-    let o = eval::execution::execute(&moved, &model, &t, 1);
+    let o = eval::execution::execute(&moved, &model, &geometry, &t, 1);
     assert!(o.grasp && o.exec, "{o:?}");
     assert!(!o.task);
     assert_eq!(o.failure_kind.as_deref(), Some("placement"), "{o:?}");
@@ -267,7 +273,7 @@ fn the_execution_model_fails_where_it_should() {
         0.0,
     )) * g.rot;
     if g.rot[(2, 2)] > 0.3 {
-        let o = eval::execution::execute(&below, &model, &t, 1);
+        let o = eval::execution::execute(&below, &model, &geometry, &t, 1);
         assert!(!o.grasp && !o.exec && !o.task);
         assert_eq!(o.failure_kind.as_deref(), Some("grasp_invalid"));
     }

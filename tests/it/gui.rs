@@ -20,7 +20,14 @@ fn app(method: Method) -> PanelApp {
     let scene = Scene::load(std::path::Path::new(&path)).unwrap();
     let mask = physv2a_core::smask::suggest_heuristic(&scene).unwrap();
     let settings = Settings::default();
-    let ws = physv2a_panel::workspace(scene, std::path::Path::new("."), &path, &settings).unwrap();
+    let ws = physv2a_panel::workspace(
+        scene,
+        std::path::Path::new("."),
+        &path,
+        &settings,
+        &physv2a_core::robot::collision::MeshSearch::from_env(),
+    )
+    .unwrap();
     let edit = EditState {
         settings,
         method,

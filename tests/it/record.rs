@@ -3,8 +3,9 @@
 
 use std::collections::BTreeMap;
 
+use physv2a_core::plan::PlanContext;
 use physv2a_core::plan::{Method, Settings, Verdict};
-use physv2a_core::robot::Robot;
+use physv2a_core::robot::collision::MeshSearch;
 use physv2a_core::scene::Scene;
 
 #[derive(Debug, Default, Clone, PartialEq)]
@@ -36,22 +37,35 @@ fn decode(path: &std::path::Path) -> BTreeMap<String, EntityStats> {
     out
 }
 
+/// The demo scene's planning context (the robot the recorder draws).
+fn demo_context(scene: &Scene) -> PlanContext {
+    PlanContext::load(
+        scene,
+        std::path::Path::new("."),
+        "demo",
+        &Settings::default(),
+        "settings",
+        &MeshSearch::from_env(),
+    )
+    .unwrap()
+}
+
 fn demo_trace() -> (Scene, physv2a_core::plan::Trace) {
     let path = format!("{}/assets/scenes/demo.json", env!("CARGO_MANIFEST_DIR"));
     let scene = Scene::load(std::path::Path::new(&path)).unwrap();
-    let t = crate::planning::plan_with(&scene, &Settings::default(), Method::M2);
+    let t = crate::planning::plan_mask(&scene, &Settings::default(), Method::M2, None);
     (scene, t)
 }
 
 #[test]
 fn demo_recording_holds_every_item_of_the_trace() {
-    let (_, t) = demo_trace();
-    let spec = Robot::resolve(&t.robot.origin).unwrap();
+    let (scene, t) = demo_trace();
+    let ctx = demo_context(&scene);
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("demo.rrd");
     physv2a_record::save_rrd(
         &t,
-        Some(&spec),
+        Some(ctx.robot()),
         &p,
         &physv2a_record::recording_id_for("test"),
     )
@@ -120,18 +134,18 @@ fn demo_recording_holds_every_item_of_the_trace() {
 
 #[test]
 fn replay_gives_the_same_recording_content() {
-    let (_, t1) = demo_trace();
+    let (scene, t1) = demo_trace();
     let (_, t2) = demo_trace();
     assert_eq!(
         serde_json::to_string(&t1.without_timings()).unwrap(),
         serde_json::to_string(&t2.without_timings()).unwrap()
     );
-    let spec = Robot::resolve("rm75").unwrap();
+    let ctx = demo_context(&scene);
     let dir = tempfile::tempdir().unwrap();
     let (a, b) = (dir.path().join("a.rrd"), dir.path().join("b.rrd"));
     let id = physv2a_record::recording_id_for("session");
-    physv2a_record::save_rrd(&t1.without_timings(), Some(&spec), &a, &id).unwrap();
-    physv2a_record::save_rrd(&t2.without_timings(), Some(&spec), &b, &id).unwrap();
+    physv2a_record::save_rrd(&t1.without_timings(), Some(ctx.robot()), &a, &id).unwrap();
+    physv2a_record::save_rrd(&t2.without_timings(), Some(ctx.robot()), &b, &id).unwrap();
     assert_eq!(decode(&a), decode(&b));
 }
 

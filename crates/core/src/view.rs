@@ -34,6 +34,19 @@ pub fn map_y(kappa: f64) -> f64 {
     log_kappa(kappa).min(MAP_KAPPA_CEIL.log10())
 }
 
+/// A stage value or threshold as the CLI, the recorder and the panel print it: four decimals,
+/// or three significant decimals in scientific notation below 1e-3 and from 1e4 on (κ near a
+/// singularity, σ close to 0); `inf` and `NaN` as such.
+pub fn fmt_value(v: f64) -> String {
+    if !v.is_finite() {
+        format!("{v}")
+    } else if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e4) {
+        format!("{v:.3e}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
 /// A candidate's point on the singularity map: (worst σ_min, worst κ) in decades.
 pub fn map_point(sigma_min: f64, kappa: f64) -> [f64; 2] {
     [map_x(sigma_min), map_y(kappa)]
@@ -42,6 +55,17 @@ pub fn map_point(sigma_min: f64, kappa: f64) -> [f64; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn values_print_in_fixed_or_scientific_notation_by_magnitude() {
+        assert_eq!(fmt_value(0.0), "0.0000");
+        assert_eq!(fmt_value(0.0194), "0.0194");
+        assert_eq!(fmt_value(1234.5), "1234.5000");
+        assert_eq!(fmt_value(12346.0), "1.235e4");
+        assert_eq!(fmt_value(-2.5e-4), "-2.500e-4");
+        assert_eq!(fmt_value(f64::INFINITY), "inf");
+        assert_eq!(fmt_value(f64::NAN), "NaN");
+    }
 
     #[test]
     fn log_kappa_is_at_least_zero_and_infinity_has_a_place() {

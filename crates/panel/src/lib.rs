@@ -54,8 +54,9 @@ pub fn workspace(
     base_dir: &std::path::Path,
     scene_src: &str,
     settings: &Settings,
+    search: &physv2a_core::robot::collision::MeshSearch,
 ) -> physv2a_core::Result<Workspace> {
-    plan::Pipeline::load(scene, base_dir, scene_src, settings, "settings")
+    plan::Pipeline::load(scene, base_dir, scene_src, settings, "settings", search)
 }
 
 /// Opens the panel window (blocks until it is closed).

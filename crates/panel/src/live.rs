@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use physv2a_core::plan::Trace;
-use physv2a_core::robot::Robot;
+use physv2a_core::robot::RobotView;
 
 /// A served recording stream.
 #[derive(Debug)]
@@ -36,7 +36,12 @@ impl LiveLink {
     }
 
     /// Logs `trace` as re-run `step` (starting the server with the first one).
-    pub fn log(&mut self, trace: &Trace, step: i64) -> physv2a_record::Result<()> {
+    pub fn log(
+        &mut self,
+        trace: &Trace,
+        robot: RobotView<'_>,
+        step: i64,
+    ) -> physv2a_record::Result<()> {
         let err = |e: &dyn std::fmt::Display| physv2a_record::Error::Rerun {
             message: format!("live link: {e}"),
         };
@@ -64,8 +69,7 @@ impl LiveLink {
         let Some(rec) = &self.rec else {
             return Ok(());
         };
-        let spec = Robot::resolve(&trace.robot.origin).ok();
-        physv2a_record::record_step(rec, trace, spec.as_ref(), step)?;
+        physv2a_record::record_step(rec, trace, Some(robot), step)?;
         rec.flush_with_timeout(std::time::Duration::from_millis(500))
             .map_err(|e| err(&e))
     }

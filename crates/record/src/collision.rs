@@ -11,9 +11,10 @@ use rerun::{
 };
 
 use physv2a_core::math::{Pose, quat};
+use physv2a_core::plan::candidate::row_pose;
 use physv2a_core::plan::{StageId, Trace};
-use physv2a_core::robot::collision::{Body, Geometry, body_frames};
-use physv2a_core::robot::{Model, RobotSpec, TipChoice};
+use physv2a_core::robot::RobotView;
+use physv2a_core::robot::collision::{Body, Geometry};
 
 fn f3(v: &[f64]) -> [f32; 3] {
     [v[0] as f32, v[1] as f32, v[2] as f32]
@@ -84,40 +85,41 @@ fn pose_transform(p: &Pose) -> Transform3D {
 pub(crate) fn log_collision(
     rec: &RecordingStream,
     t: &Trace,
-    robot: Option<&RobotSpec>,
+    robot: Option<RobotView<'_>>,
 ) -> rerun::RecordingStreamResult<()> {
     if !t.settings.collision_stage {
         return Ok(());
     }
-    let Some(model) = robot.and_then(|s| s.build(&TipChoice::Default).ok()) else {
+    let Some(robot) = robot else {
         return Ok(());
     };
-    if model.collision.is_empty() {
+    if robot.geometry.is_empty() {
         return Ok(());
     }
-    let labels = model.collision.labels();
-    log_selected(rec, t, &model, &labels)?;
-    log_rejected(rec, t, &model, &labels)
+    let labels = robot.geometry.labels();
+    log_selected(rec, t, robot, &labels)?;
+    log_rejected(rec, t, robot, &labels)
 }
 
 fn log_selected(
     rec: &RecordingStream,
     t: &Trace,
-    model: &Model,
+    robot: RobotView<'_>,
     labels: &[String],
 ) -> rerun::RecordingStreamResult<()> {
-    let Some(joints) = t.executed_joints() else {
+    // The bodies' frames come with the trace (computed once, by the planner).
+    let Some(track) = &t.bodies else {
         return Ok(());
     };
-    if joints.first().is_none_or(|q| q.len() != model.dof()) {
+    let geometry = robot.geometry;
+    if track.labels != labels {
         return Ok(());
     }
-    let n = joints.len();
+    let n = track.frames.len();
     let frames = TimeColumn::new_sequence("frame", 0..n as i64);
     let secs = TimeColumn::new_duration_secs("time_s", t.times.iter().copied().take(n));
-    let poses: Vec<Vec<Pose>> = joints.iter().map(|q| body_frames(model, q)).collect();
     let color = Color::from_unmultiplied_rgba(255, 170, 60, 70);
-    for (i, (b, label)) in model.collision.bodies.iter().zip(labels).enumerate() {
+    for (i, (b, label)) in geometry.bodies.iter().zip(labels).enumerate() {
         let path = format!("world/collision/robot/{}", label.replace(['[', ']'], "_"));
         log_shape(
             rec,
@@ -127,8 +129,12 @@ fn log_selected(
             color,
             false,
         )?;
-        let trans: Vec<[f32; 3]> = poses.iter().map(|p| f3(p[i].pos.as_slice())).collect();
-        let rots: Vec<Quaternion> = poses.iter().map(|p| quat_of(&p[i])).collect();
+        let trans: Vec<[f32; 3]> = track.frames.iter().map(|p| f3(&p[i][..3])).collect();
+        let rots: Vec<Quaternion> = track
+            .frames
+            .iter()
+            .map(|p| quat_of(&row_pose(&p[i])))
+            .collect();
         rec.send_columns(
             path.as_str(),
             [frames.clone(), secs.clone()],
@@ -162,35 +168,30 @@ fn log_selected(
 fn log_rejected(
     rec: &RecordingStream,
     t: &Trace,
-    model: &Model,
+    robot: RobotView<'_>,
     labels: &[String],
 ) -> rerun::RecordingStreamResult<()> {
+    let geometry = robot.geometry;
     let red = Color::from_unmultiplied_rgba(235, 40, 60, 150);
     for c in &t.candidates {
         if c.verdict.stage() != Some(StageId::Collision) {
             continue;
         }
-        let (Some(w), Some(joints)) = (
-            c.collision.as_ref().and_then(|x| x.worst.as_ref()),
-            c.joints.as_ref(),
-        ) else {
-            continue;
-        };
-        let Some(q) = joints.get(w.frame) else {
+        let Some(w) = c.collision.as_ref().and_then(|x| x.worst.as_ref()) else {
             continue;
         };
         let base = format!("world/collision/rejected/{}", c.id);
-        let poses = body_frames(model, q);
         // At the failing frame on the `frame` timeline (and every later one).
         rec.set_time_sequence("frame", w.frame as i64);
         let r = (|| {
-            for (side, name) in [("a", &w.a), ("b", &w.b)] {
-                let Some(i) = labels.iter().position(|l| l == name) else {
+            // The bodies' frames at the failing waypoint come with the trace's witness.
+            for (side, name, pose) in [("a", &w.a, &w.pose_a), ("b", &w.b, &w.pose_b)] {
+                let (Some(i), Some(pose)) = (labels.iter().position(|l| l == name), pose) else {
                     continue;
                 };
                 let path = format!("{base}/{side}");
-                log_shape(rec, &path, &model.collision.bodies[i], name, red, false)?;
-                rec.log(path.as_str(), &pose_transform(&poses[i]))?;
+                log_shape(rec, &path, &geometry.bodies[i], name, red, false)?;
+                rec.log(path.as_str(), &pose_transform(&row_pose(pose)))?;
             }
             let label = format!(
                 "#{} {} – {}: {:.1} mm (needs {:.1}) at frame {}",

@@ -8,17 +8,7 @@ use rerun::{
 
 use super::world::verdict_color;
 use physv2a_core::plan::{Trace, Verdict};
-use physv2a_core::view::{self, log_kappa};
-
-fn num(v: f64) -> String {
-    if !v.is_finite() {
-        format!("{v}")
-    } else if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e4) {
-        format!("{v:.3e}")
-    } else {
-        format!("{v:.4}")
-    }
-}
+use physv2a_core::view::{self, fmt_value as num, log_kappa};
 
 /// Width and height of the singularity map's canvas (scene units of the 2D view).
 const MAP_W: f64 = 4.0;

@@ -46,7 +46,7 @@ mod world;
 use std::path::Path;
 
 use physv2a_core::plan::Trace;
-use physv2a_core::robot::RobotSpec;
+use physv2a_core::robot::RobotView;
 
 pub use blueprint::default_blueprint;
 /// The Rerun SDK this crate records with (callers that build sinks use this one).
@@ -96,7 +96,7 @@ fn rr_err(e: impl std::fmt::Display) -> Error {
 pub fn record(
     rec: &rerun::RecordingStream,
     trace: &Trace,
-    robot: Option<&RobotSpec>,
+    robot: Option<RobotView<'_>>,
 ) -> Result<()> {
     record_step(rec, trace, robot, 0)
 }
@@ -106,7 +106,7 @@ pub fn record(
 pub fn record_step(
     rec: &rerun::RecordingStream,
     trace: &Trace,
-    robot: Option<&RobotSpec>,
+    robot: Option<RobotView<'_>>,
     step: i64,
 ) -> Result<()> {
     if step > 0 {
@@ -152,7 +152,7 @@ pub fn builder(trace: &Trace, recording_id: &str) -> rerun::RecordingStreamBuild
 /// Writes the recording of `trace` to `path` atomically (temp file beside it, then rename).
 pub fn save_rrd(
     trace: &Trace,
-    robot: Option<&RobotSpec>,
+    robot: Option<RobotView<'_>>,
     path: &Path,
     recording_id: &str,
 ) -> Result<()> {

@@ -8,7 +8,7 @@ use rerun::{
 
 use physv2a_core::math::{Pose, quat};
 use physv2a_core::plan::{StageId, Trace};
-use physv2a_core::robot::RobotSpec;
+use physv2a_core::robot::RobotView;
 
 /// Colour of a verdict: green for passed, one colour per rejecting stage.
 pub(crate) fn verdict_color(stage: Option<StageId>) -> Color {
@@ -31,14 +31,12 @@ fn p3(r: &[f64]) -> [f32; 3] {
     [r[0] as f32, r[1] as f32, r[2] as f32]
 }
 
-fn pose_of(r: &[f64; 7]) -> Pose {
-    Pose::from_pos_quat([r[0], r[1], r[2]], [r[3], r[4], r[5], r[6]])
-}
+use physv2a_core::plan::candidate::row_pose as pose_of;
 
 pub(crate) fn log_world(
     rec: &RecordingStream,
     t: &Trace,
-    robot: Option<&RobotSpec>,
+    robot: Option<RobotView<'_>>,
 ) -> rerun::RecordingStreamResult<()> {
     rec.log_static("world", &ViewCoordinates::RIGHT_HAND_Z_UP())?;
     rec.log_static(
@@ -251,12 +249,24 @@ pub(crate) fn ellipsoid_columns(
 fn log_robot(
     rec: &RecordingStream,
     t: &Trace,
-    spec: &RobotSpec,
+    robot: RobotView<'_>,
     joints: &[Vec<f64>],
 ) -> rerun::RecordingStreamResult<()> {
-    let Ok(model) = spec.build(&physv2a_core::robot::TipChoice::Default) else {
+    let (spec, model) = (robot.spec, robot.model);
+    if let Some(q) = joints.iter().find(|q| q.len() != model.dof()) {
+        rec.log_static(
+            "world/robot/error",
+            &rerun::TextLog::new(format!(
+                "robot not drawn: the trajectory has {} joints, the chain {} → {} has {}",
+                q.len(),
+                model.root_link,
+                model.tip_link,
+                model.dof()
+            ))
+            .with_level(rerun::TextLogLevel::WARN),
+        )?;
         return Ok(());
-    };
+    }
     let file_name = if spec.default_tip.is_some() {
         format!("{}.urdf", spec.origin)
     } else {

@@ -81,9 +81,7 @@ fn normal(rng: &mut impl rand::Rng) -> f64 {
     (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
 }
 
-fn row_pose(r: &[f64; 7]) -> Pose {
-    Pose::from_pos_quat([r[0], r[1], r[2]], [r[3], r[4], r[5], r[6]])
-}
+use crate::plan::candidate::row_pose;
 
 /// Half extents of the object, when the scene has geometry.
 fn half(scene: &Scene) -> Option<Vec3> {
@@ -279,7 +277,13 @@ fn placement(scene: &Scene, obj: &Pose) -> Result<(), String> {
 }
 
 /// Executes the trace's method once with tracking-noise seed `seed`.
-pub fn execute(scene: &Scene, model: &Model, trace: &Trace, seed: u64) -> Outcome {
+pub fn execute(
+    scene: &Scene,
+    model: &Model,
+    geometry: &std::sync::Arc<robot::collision::GeometryModel>,
+    trace: &Trace,
+    seed: u64,
+) -> Outcome {
     let s = &trace.settings;
     let Some(c) = trace.selected_candidate() else {
         return Outcome::fail(
@@ -322,21 +326,28 @@ pub fn execute(scene: &Scene, model: &Model, trace: &Trace, seed: u64) -> Outcom
             collision_stage: true,
             ..s.clone()
         };
-        crate::plan::collision::CollisionContext::new(model, &on, scene, trace.table_z, "settings")
-            .ok()
-            .flatten()
-            .filter(|_| !model.collision.is_empty())
-            .map(|cc| {
-                let setup = robot::collision::CollisionSetup {
-                    self_margin: 0.0,
-                    ..cc.setup.clone()
-                };
-                (cc, setup)
-            })
+        crate::plan::collision::CollisionContext::new(
+            model,
+            geometry,
+            &on,
+            scene,
+            trace.table_z,
+            "settings",
+        )
+        .ok()
+        .flatten()
+        .filter(|_| !geometry.is_empty())
+        .map(|cc| {
+            let setup = robot::collision::CollisionSetup {
+                self_margin: 0.0,
+                ..cc.setup.clone()
+            };
+            (cc, setup)
+        })
     };
-    let held = contact
+    let mut probe = contact
         .as_ref()
-        .and_then(|(cc, _)| cc.held(&scene.grasps[c.id].pose.inverse().mul(&scene.object[0])));
+        .map(|(cc, _)| cc.probe(&scene.grasps[c.id].pose.inverse().mul(&scene.object[0])));
     let ik = &s.ik;
     let mut grasped = false;
     let mut prev: Option<Vec<f64>> = None;
@@ -404,15 +415,13 @@ pub fn execute(scene: &Scene, model: &Model, trace: &Trace, seed: u64) -> Outcom
                 ),
             );
         }
-        if let Some((cc, setup)) = &contact {
+        if let (Some((cc, setup)), Some(probe)) = (&contact, probe.as_mut()) {
             let gate = cc.rule(t);
             let rule = robot::collision::FrameRule {
                 tool_table: gate.tool_table.min(0.0),
                 object_table: gate.object_table.map(|r| r.min(0.0)),
             };
-            robot::collision::check::place_after_fk(model, &mut data);
-            if let Some(w) =
-                robot::collision::closest(model, setup, held.as_ref(), &rule, &mut data)
+            if let Some(w) = probe.closest_after_fk(&cc.geometry, setup, &rule, &data)
                 && w.clearance() < 0.0
             {
                 let name = |p: robot::collision::Party| match p {

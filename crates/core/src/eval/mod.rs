@@ -104,6 +104,8 @@ pub struct EvalConfig<'a> {
     pub seed: u64,
     /// Where the scenes' relative robot paths resolve.
     pub base_dir: &'a std::path::Path,
+    /// Where the robots' collision meshes are found.
+    pub mesh_search: &'a crate::robot::collision::MeshSearch,
 }
 
 fn noise_seed(seed: u64, task: &str, trial: usize) -> u64 {
@@ -129,8 +131,14 @@ pub fn evaluate(
         if robots.iter().any(|r| r.0 == t.scene.file.robot) {
             continue;
         }
-        let model = t.scene.robot_model(cfg.base_dir, &t.source)?;
-        let ctx = plan::PlanContext::new(model, s, "settings")?;
+        let ctx = plan::PlanContext::load(
+            &t.scene,
+            cfg.base_dir,
+            &t.source,
+            s,
+            "settings",
+            cfg.mesh_search,
+        )?;
         robots.push((t.scene.file.robot.clone(), ctx));
     }
     let results: Result<Vec<Vec<TrialResult>>> = trials
@@ -146,7 +154,8 @@ pub fn evaluate(
             let mut out = Vec::with_capacity(cfg.methods.len());
             for &m in cfg.methods {
                 let trace = planner.run_with_mask(&t.scene, m, mask.clone())?;
-                let outcome = execution::execute(&t.scene, &r.1.model, &trace, nseed);
+                let outcome =
+                    execution::execute(&t.scene, &r.1.model, &r.1.geometry, &trace, nseed);
                 let mut rejected_at = std::collections::BTreeMap::new();
                 for c in &trace.candidates {
                     if let Some(st) = c.verdict.stage() {

@@ -194,6 +194,13 @@ pub struct CollisionWitness {
     pub point_a: [f64; 3],
     /// Closest point on `b` (base frame).
     pub point_b: [f64; 3],
+    /// When `a` is a robot body: its frame (the URDF `<collision><origin>`, base frame) at the
+    /// waypoint, `[x, y, z, qx, qy, qz, qw]` (what the recorder draws).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose_a: Option<[f64; 7]>,
+    /// When `b` is a robot body: its frame at the waypoint, as `pose_a`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose_b: Option<[f64; 7]>,
 }
 
 /// Per-waypoint results of the `collision` stage.
@@ -224,6 +231,11 @@ pub struct Ellipsoid {
     pub half_axes: [f64; 3],
     /// Orientation of the singular vectors `U` (det +1) in base axes.
     pub quaternion_xyzw: [f64; 4],
+}
+
+/// A row `[x, y, z, qx, qy, qz, qw]` as a pose (the inverse of [`pose_row`]).
+pub fn row_pose(r: &[f64; 7]) -> crate::math::Pose {
+    crate::math::Pose::from_pos_quat([r[0], r[1], r[2]], [r[3], r[4], r[5], r[6]])
 }
 
 /// Pose as a row `[x, y, z, qx, qy, qz, qw]` with `w ≥ 0`.

@@ -3,7 +3,7 @@
 //! not a collision-free one).
 //!
 //! Per waypoint, the closest pair by *clearance* (signed distance minus the distance the pair
-//! must keep) over the enabled robot pairs ([`crate::robot::Model::allowed_collisions`] or the
+//! must keep) over the enabled robot pairs ([`GeometryModel::allowed_collisions`] or the
 //! settings' `collision.disabled_pairs`), every moving body against the table half-space
 //! `z ≥ table_z`, and — when the scene gives the object's geometry (schema 2) — the held object,
 //! attached rigidly to the TCP from the grasp frame on, against the arm (not the tool bodies
@@ -16,17 +16,23 @@
 //! task puts it below the table plane). Everything else keeps `table_margin_m` from the table and
 //! `self_margin_m` from other bodies.
 
+use std::sync::Arc;
+
 use super::candidate::{CollisionTrace, CollisionWitness};
 use super::settings::Settings;
 use crate::math::Pose;
 use crate::robot::collision::{
-    Closest, CollisionSetup, FrameRule, HeldObject, Party, closest, place,
+    Closest, CollisionSetup, FrameRule, GeometryData, GeometryModel, HeldObject, Party, closest,
+    place, place_after_fk,
 };
 use crate::robot::{Data, Model};
 use crate::scene::Scene;
 use crate::scene::phases::{Phase, PhaseSplit};
 use crate::scene::{ObjectFile, RegionKind, Shape};
 use crate::{Error, Result};
+
+/// The frames of a closest pair's robot bodies (`None` for the object and the table).
+type BodyPoses = [Option<[f64; 7]>; 2];
 
 /// What the stage reads for one scene (shared by every candidate).
 #[derive(Clone, Debug)]
@@ -41,16 +47,54 @@ pub struct CollisionContext {
     pub sinks: bool,
     /// Body labels (`link` or `link[k]`).
     pub labels: Vec<String>,
+    /// The robot's geometry.
+    pub geometry: Arc<GeometryModel>,
+}
+
+/// What one trajectory's collision checks reuse from waypoint to waypoint: the held object and
+/// the geometry scratch ([`CollisionContext::probe`]).
+#[derive(Clone, Debug)]
+pub struct CollisionProbe {
+    /// The held object, when the scene gives its geometry.
+    pub held: Option<HeldObject>,
+    gdata: GeometryData,
+}
+
+impl CollisionProbe {
+    /// The closest pair under `setup` and `rule` for the configuration of the last FK in
+    /// `data`.
+    pub fn closest_after_fk(
+        &mut self,
+        geometry: &GeometryModel,
+        setup: &CollisionSetup,
+        rule: &FrameRule,
+        data: &Data,
+    ) -> Option<Closest> {
+        place_after_fk(geometry, data, &mut self.gdata);
+        closest(
+            geometry,
+            setup,
+            self.held.as_ref(),
+            rule,
+            data,
+            &mut self.gdata,
+        )
+    }
 }
 
 /// The checked link pairs: every pair of links with geometry, minus the adjacent ones, minus
 /// the settings' list (when given) or the computed default/always/never list.
-fn checked_links(model: &Model, settings: &Settings, src: &str) -> Result<Vec<(usize, usize)>> {
-    let allowed = model.allowed_collisions();
+fn checked_links(
+    model: &Model,
+    geometry: &GeometryModel,
+    settings: &Settings,
+    src: &str,
+) -> Result<Vec<(usize, usize)>> {
+    let allowed = geometry.allowed_collisions();
     let Some(list) = &settings.collision.disabled_pairs else {
         return Ok(allowed.checked_links().to_vec());
     };
-    let with = crate::robot::collision::allowed::links_with_bodies(model);
+    let with = crate::robot::collision::allowed::links_with_bodies(geometry);
     let index = |i: usize, name: &str| -> Result<usize> {
         match model.links.iter().position(|l| l.name == name) {
             Some(l) if with.contains(&l) => Ok(l),
@@ -71,7 +115,7 @@ fn checked_links(model: &Model, settings: &Settings, src: &str) -> Result<Vec<(u
         let (a, b) = (index(i, a)?, index(i, b)?);
         off.push((a.min(b), a.max(b)));
     }
-    let adjacent = crate::robot::collision::allowed::adjacent(model);
+    let adjacent = crate::robot::collision::allowed::adjacent(model, geometry);
     let mut out = Vec::new();
     for (x, &a) in with.iter().enumerate() {
         for &b in &with[x + 1..] {
@@ -88,6 +132,7 @@ impl CollisionContext {
     /// settings in errors (an unknown link in `collision.disabled_pairs`).
     pub fn new(
         model: &Model,
+        geometry: &Arc<GeometryModel>,
         settings: &Settings,
         scene: &Scene,
         table_z: f64,
@@ -96,10 +141,16 @@ impl CollisionContext {
         if !settings.collision_stage {
             return Ok(None);
         }
-        let checked = checked_links(model, settings, src)?;
+        let checked = checked_links(model, geometry, settings, src)?;
         let c = &settings.collision;
-        let setup =
-            CollisionSetup::new(model, &checked, table_z, c.self_margin_m, c.table_margin_m);
+        let setup = CollisionSetup::new(
+            model,
+            geometry,
+            &checked,
+            table_z,
+            c.self_margin_m,
+            c.table_margin_m,
+        );
         let pos: Vec<_> = scene.object.iter().map(|p| p.pos).collect();
         let split = crate::scene::phases::split(&pos, &scene.times, scene.file.task.phase_frames);
         let sinks = scene
@@ -114,8 +165,28 @@ impl CollisionContext {
             split,
             object: scene.file.object.clone(),
             sinks,
-            labels: model.collision.labels(),
+            labels: geometry.labels(),
+            geometry: Arc::clone(geometry),
         }))
+    }
+
+    /// The probe of one trajectory whose grasp puts the TCP at `tcp_from_object` from the object
+    /// frame.
+    pub fn probe(&self, tcp_from_object: &Pose) -> CollisionProbe {
+        CollisionProbe {
+            held: self.held(tcp_from_object),
+            gdata: GeometryData::new(&self.geometry),
+        }
+    }
+
+    /// The closest pair at waypoint `t` for the configuration of the last FK in `data`.
+    pub fn closest_after_fk(
+        &self,
+        data: &Data,
+        probe: &mut CollisionProbe,
+        t: usize,
+    ) -> Option<Closest> {
+        probe.closest_after_fk(&self.geometry, &self.setup, &self.rule(t), data)
     }
 
     /// The table requirements at waypoint `t`.
@@ -146,6 +217,17 @@ impl CollisionContext {
         })
     }
 
+    /// The frames of the pair's robot bodies, as placed in `probe`.
+    fn poses(&self, probe: &CollisionProbe, c: &Closest) -> BodyPoses {
+        let pose = |p: Party| match p {
+            Party::Body(i) => Some(super::candidate::pose_row(
+                &probe.gdata.body_frame(&self.geometry, i),
+            )),
+            Party::Object | Party::Table => None,
+        };
+        [pose(c.a), pose(c.b)]
+    }
+
     fn name(&self, p: Party) -> String {
         match p {
             Party::Body(i) => self.labels[i].clone(),
@@ -164,16 +246,23 @@ impl CollisionContext {
         joints: &[Vec<f64>],
         tcp_from_object: &Pose,
     ) -> (CollisionTrace, Option<usize>) {
-        let held = self.held(tcp_from_object);
+        let mut probe = self.probe(tcp_from_object);
         let mut tr = CollisionTrace {
-            object_attached: held.is_some(),
+            object_attached: probe.held.is_some(),
             ..CollisionTrace::default()
         };
         let mut first_fail = None;
-        let mut worst: Option<(usize, Closest)> = None;
+        let mut worst: Option<(usize, Closest, BodyPoses)> = None;
         for (t, q) in joints.iter().enumerate() {
-            place(model, data, q);
-            let Some(c) = closest(model, &self.setup, held.as_ref(), &self.rule(t), data) else {
+            place(model, &self.geometry, data, &mut probe.gdata, q);
+            let Some(c) = closest(
+                &self.geometry,
+                &self.setup,
+                probe.held.as_ref(),
+                &self.rule(t),
+                data,
+                &mut probe.gdata,
+            ) else {
                 continue;
             };
             let names = [self.name(c.a), self.name(c.b)];
@@ -189,14 +278,14 @@ impl CollisionContext {
             tr.pair.push(k);
             if first_fail.is_none() && c.clearance() < 0.0 {
                 first_fail = Some(t);
-                worst = Some((t, c));
+                worst = Some((t, c, self.poses(&probe, &c)));
             } else if first_fail.is_none()
-                && worst.is_none_or(|(_, w)| c.clearance() < w.clearance())
+                && worst.is_none_or(|(_, w, _)| c.clearance() < w.clearance())
             {
-                worst = Some((t, c));
+                worst = Some((t, c, self.poses(&probe, &c)));
             }
         }
-        tr.worst = worst.map(|(frame, c)| CollisionWitness {
+        tr.worst = worst.map(|(frame, c, [pose_a, pose_b])| CollisionWitness {
             frame,
             a: self.name(c.a),
             b: self.name(c.b),
@@ -204,6 +293,8 @@ impl CollisionContext {
             required: c.required,
             point_a: c.separation.point_a,
             point_b: c.separation.point_b,
+            pose_a,
+            pose_b,
         });
         (tr, first_fail)
     }

@@ -1,6 +1,7 @@
 //! The pipeline object: what every run reads besides the scene's candidates, built in one place.
 //!
-//! - [`PlanContext`] holds a robot's immutable planning inputs: the kinematic [`Model`], its QGMM
+//! - [`PlanContext`] holds a robot's immutable planning inputs: its description, the kinematic
+//!   [`Model`] and the [`GeometryModel`] (Pinocchio's split), its QGMM
 //!   prior (Eq. 11) and the prior's τ, the workspace [`Shell`], and the resolved IK home. One
 //!   context serves any number of scenes with that robot, on any number of threads.
 //! - [`Pipeline`] is one scene with its context and the gate's trace of its last run, so that a
@@ -8,21 +9,26 @@
 //!   follows the gate ([`Planner::finish_with_mask`]), for every caller: the CLI, the panel's
 //!   worker, eval, the benches and the tests.
 
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use super::settings::Home;
 use super::{Method, Planner, Settings, Shell, Trace};
 use crate::Result;
 use crate::reach::{Gmm, QgmmFile};
-use crate::robot::Model;
+use crate::robot::collision::{GeometryModel, MeshSearch};
+use crate::robot::{Model, RobotSpec, RobotView};
 use crate::scene::Scene;
 use crate::smask::MaskFile;
 
 /// A robot's planning inputs (docs/ARCHITECTURE.md#data-flow). Immutable once built.
 #[derive(Debug)]
 pub struct PlanContext {
-    /// The robot.
+    /// The robot's description (URDF text, default tip, TCP offset).
+    pub spec: RobotSpec,
+    /// The robot's kinematic chain.
     pub model: Model,
+    /// The robot's collision geometry (the chain's links).
+    pub geometry: Arc<GeometryModel>,
     /// The QGMM model file (metadata, and the model's τ, which a run's `settings.qgmm_threshold`
     /// overrides).
     pub qgmm: QgmmFile,
@@ -37,16 +43,25 @@ pub struct PlanContext {
 }
 
 impl PlanContext {
-    /// The context of `model` under `settings`: loads the QGMM model (`settings.qgmm_model`, or
-    /// the shipped one), resolves the home and samples the shell. Errors name `settings_src`.
-    pub fn new(model: Model, settings: &Settings, settings_src: &str) -> Result<Self> {
+    /// The context of `model` (built from `spec`, with `geometry`) under `settings`: loads the
+    /// QGMM model (`settings.qgmm_model`, or the shipped one), resolves the home and samples the
+    /// shell. Errors name `settings_src`.
+    pub fn new(
+        spec: RobotSpec,
+        model: Model,
+        geometry: GeometryModel,
+        settings: &Settings,
+        settings_src: &str,
+    ) -> Result<Self> {
         // An explicit home is checked against the robot here, and an automatic one computed
         // once, outside the gate's time, like the shell.
         let home = settings.ik.home.resolve(&model, settings_src)?;
         let (qgmm, gmm) = super::load_qgmm_named(&model, settings, settings_src)?;
         let shell = Shell::sample(&model, settings.workspace.reach_samples, settings.seed);
         Ok(Self {
+            spec,
             model,
+            geometry: Arc::new(geometry),
             qgmm,
             gmm,
             shell,
@@ -55,17 +70,27 @@ impl PlanContext {
         })
     }
 
-    /// The context of `scene`'s robot (relative URDF paths resolve against `base_dir`; errors
-    /// name `scene_src` and `settings_src`).
+    /// The context of `scene`'s robot (relative URDF paths resolve against `base_dir`, meshes
+    /// are found through `search`; errors name `scene_src` and `settings_src`).
     pub fn load(
         scene: &Scene,
         base_dir: &std::path::Path,
         scene_src: &str,
         settings: &Settings,
         settings_src: &str,
+        search: &MeshSearch,
     ) -> Result<Self> {
-        let model = scene.robot_model(base_dir, scene_src)?;
-        Self::new(model, settings, settings_src)
+        let (spec, model, geometry) = scene.robot(base_dir, scene_src, search)?;
+        Self::new(spec, model, geometry, settings, settings_src)
+    }
+
+    /// The robot, borrowed (for the recorder).
+    pub fn robot(&self) -> RobotView<'_> {
+        RobotView {
+            spec: &self.spec,
+            model: &self.model,
+            geometry: &self.geometry,
+        }
     }
 
     /// The planner of one run with `settings` (which may differ from the context's own: the
@@ -80,6 +105,7 @@ impl PlanContext {
         };
         Ok(Planner {
             model: &self.model,
+            geometry: &self.geometry,
             gmm: &self.gmm,
             model_threshold: self.qgmm.threshold,
             settings,
@@ -122,8 +148,10 @@ impl Pipeline {
         scene_src: &str,
         settings: &Settings,
         settings_src: &str,
+        search: &MeshSearch,
     ) -> Result<Self> {
-        let context = PlanContext::load(&scene, base_dir, scene_src, settings, settings_src)?;
+        let context =
+            PlanContext::load(&scene, base_dir, scene_src, settings, settings_src, search)?;
         Ok(Self::new(scene, context))
     }
 

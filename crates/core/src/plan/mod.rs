@@ -77,6 +77,8 @@ pub fn load_qgmm_named(
 pub struct Planner<'a> {
     /// Robot.
     pub model: &'a Model,
+    /// The robot's collision geometry (read when `settings.collision_stage` is on).
+    pub geometry: &'a std::sync::Arc<crate::robot::collision::GeometryModel>,
     /// Reachability prior.
     pub gmm: &'a Gmm,
     /// The model's τ (overridden by `settings.qgmm_threshold`).
@@ -164,7 +166,14 @@ impl Planner<'_> {
             times: &scene.times,
             object: &scene.object,
             home,
-            collision: collision::CollisionContext::new(model, s, scene, table_z, "settings")?,
+            collision: collision::CollisionContext::new(
+                model,
+                self.geometry,
+                s,
+                scene,
+                table_z,
+                "settings",
+            )?,
         };
         let all = s.all_stages || method == Method::M1;
         // One candidate per task: candidates differ in cost by 10× (a QGMM rejection against a
@@ -242,7 +251,7 @@ impl Planner<'_> {
         let diagnosis = diagnosis::diagnose(&ctx, scene, &cands);
         timings.insert(Timing::Diagnosis, t_diag.elapsed().as_secs_f64() * 1e3);
         let mut warnings = scene.warnings.clone();
-        warnings.extend(model.collision.warnings.iter().cloned());
+        warnings.extend(self.geometry.warnings.iter().cloned());
         if cands.is_empty() {
             warnings.push("no candidates: the scene has no grasps".into());
         } else if selected.is_none() {
@@ -282,6 +291,7 @@ impl Planner<'_> {
             smask: None,
             refinement: None,
             metrics: None,
+            bodies: None,
         })
     }
 
@@ -341,7 +351,35 @@ impl Planner<'_> {
                 .timings_ms
                 .insert(Timing::Metrics, start.elapsed().as_secs_f64() * 1e3);
         }
+        trace.bodies = self.body_track(&trace);
         Ok(trace)
+    }
+
+    /// The collision bodies along the executed trajectory (with the `collision` stage on).
+    fn body_track(&self, trace: &Trace) -> Option<trace::BodyTrack> {
+        if !self.settings.collision_stage || self.geometry.is_empty() {
+            return None;
+        }
+        let joints = trace.executed_joints()?;
+        if joints.iter().any(|q| q.len() != self.model.dof()) {
+            return None;
+        }
+        let mut data = Data::new(self.model);
+        let mut gdata = crate::robot::collision::GeometryData::new(self.geometry);
+        let frames = joints
+            .iter()
+            .map(|q| {
+                crate::robot::collision::place(self.model, self.geometry, &mut data, &mut gdata, q);
+                gdata
+                    .body_frames(self.geometry)
+                    .map(|p| candidate::pose_row(&p))
+                    .collect()
+            })
+            .collect();
+        Some(trace::BodyTrack {
+            labels: self.geometry.labels(),
+            frames,
+        })
     }
 
     fn context<'s>(&'s self, scene: &'s Scene, trace: &Trace) -> Result<GateContext<'s>> {
@@ -358,6 +396,7 @@ impl Planner<'_> {
             home: self.home.clone(),
             collision: collision::CollisionContext::new(
                 self.model,
+                self.geometry,
                 s,
                 scene,
                 trace.table_z,

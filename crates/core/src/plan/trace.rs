@@ -195,6 +195,20 @@ pub struct Trace {
     /// refines), when the selected candidate has a complete joint trajectory.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub metrics: Option<super::metrics::TrajectoryMetrics>,
+    /// The robot's collision bodies along the executed trajectory, when the `collision` stage
+    /// is on and the robot has geometry (what the recorder draws; nothing recomputes them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bodies: Option<BodyTrack>,
+}
+
+/// The collision bodies' frames along a joint trajectory.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BodyTrack {
+    /// Body labels (`link` or `link[k]`), in the geometry model's body order.
+    pub labels: Vec<String>,
+    /// Per waypoint, every body's frame (its URDF `<collision><origin>`, base frame) as
+    /// `[x, y, z, qx, qy, qz, qw]`.
+    pub frames: Vec<Vec<[f64; 7]>>,
 }
 
 /// Current trace schema version.

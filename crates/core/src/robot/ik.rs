@@ -235,7 +235,7 @@ fn scaled_column(col: &[f64; 6], inv_l0: f64) -> [f64; 6] {
 fn normal_equations(data: &Data, lambda: f64, inv_l0: f64, null: bool) -> Normal {
     let mut a = [[0.0_f64; 6]; 6];
     let mut v = [0.0_f64; 6];
-    for (col, &zi) in data.jac.iter().zip(&data.z) {
+    for (col, &zi) in data.jac.iter().zip(&data.ik.z) {
         let c = scaled_column(col, inv_l0);
         for r in 0..6 {
             for k in 0..=r {
@@ -272,10 +272,10 @@ fn remove_column(n: &mut Normal, col: &[f64; 6], zi: f64, inv_l0: f64, null: boo
     }
 }
 
-/// One damped least-squares step into `data.dq` from the normal equations `n`:
+/// One damped least-squares step into `data.ik.dq` from the normal equations `n`:
 /// `dq = J_sᵀ (J_s J_sᵀ + λI)⁻¹ e + (I − J_sᵀ (J_s J_sᵀ + λI)⁻¹ J_s) z`, with the columns of the
-/// joints in `data.locked` left out of `n` and given no motion when `use_locked` (they are held
-/// at a limit) and `z` (the secondary task in `data.z`) used only when `null`. Returns false
+/// joints in `data.ik.locked` left out of `n` and given no motion when `use_locked` (they are held
+/// at a limit) and `z` (the secondary task in `data.ik.z`) used only when `null`. Returns false
 /// when the system cannot be solved.
 #[inline]
 fn dls_step(
@@ -297,8 +297,15 @@ fn dls_step(
     if null {
         ldlt_solve_factored6(&a, &inv_d, &mut v);
     }
-    for (i, ((d, col), &zi)) in data.dq.iter_mut().zip(&data.jac).zip(&data.z).enumerate() {
-        if use_locked && data.locked[i] {
+    for (i, ((d, col), &zi)) in data
+        .ik
+        .dq
+        .iter_mut()
+        .zip(&data.jac)
+        .zip(&data.ik.z)
+        .enumerate()
+    {
+        if use_locked && data.ik.locked[i] {
             *d = 0.0;
             continue;
         }
@@ -320,16 +327,16 @@ fn dls_step(
 /// is undone by [`undo_trial`] (a swap) instead of another FK.
 #[inline]
 fn fk_trial(model: &Model, data: &mut Data, q: &[f64]) {
-    std::mem::swap(&mut data.frames, &mut data.frames_kept);
-    data.tcp_kept = data.tcp;
+    std::mem::swap(&mut data.frames, &mut data.ik.frames_kept);
+    data.ik.tcp_kept = data.tcp;
     fk(model, data, q);
 }
 
 /// Restores the frames and TCP kept by [`fk_trial`].
 #[inline]
 fn undo_trial(data: &mut Data) {
-    std::mem::swap(&mut data.frames, &mut data.frames_kept);
-    data.tcp = data.tcp_kept;
+    std::mem::swap(&mut data.frames, &mut data.ik.frames_kept);
+    data.tcp = data.ik.tcp_kept;
 }
 
 /// The best iterate of an attempt.
@@ -388,7 +395,7 @@ const SECONDARY_SLACK_COST: f64 = 2.5e-5;
 /// A secondary step that gains less normalised limit margin than this ends the phase.
 const SECONDARY_MIN_GAIN: f64 = 1e-3;
 
-/// One attempt from `data.q`; leaves the best configuration of this attempt in `data.q_best`.
+/// One attempt from `data.ik.q`; leaves the best configuration of this attempt in `data.ik.q_best`.
 ///
 /// Levenberg–Marquardt: a step is kept only if it lowers the scaled residual `‖e‖²`, otherwise
 /// the damping grows and the step is retried, so the residual never increases and the attempt
@@ -424,10 +431,10 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
     let mut ext_f = 1.0_f64;
     // The frames are often those of this very configuration already (a warm waypoint seeded
     // with the previous waypoint's final iterate).
-    if !(data.frames_valid && data.frames_q == data.q) {
-        let q = std::mem::take(&mut data.q);
+    if !(data.frames_valid && data.frames_q == data.ik.q) {
+        let q = std::mem::take(&mut data.ik.q);
         fk(model, data, &q);
-        data.q = q;
+        data.ik.q = q;
     }
     let (mut e, mut pe, mut re) = residual(target, &data.tcp, l0);
     let mut cost = e.norm_squared();
@@ -436,10 +443,10 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
         let (margin, in_zone) = if avoid {
             limit_push(
                 model,
-                &data.q,
+                &data.ik.q,
                 o.limit_zone,
                 o.limit_gain * null_scale,
-                &mut data.z,
+                &mut data.ik.z,
             )
         } else {
             (0.0, false)
@@ -453,7 +460,7 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
         };
         if here.improves_on(&best) {
             best = here;
-            data.q_best.copy_from_slice(&data.q);
+            data.ik.q_best.copy_from_slice(&data.ik.q);
         }
         ever_conv |= conv;
         if conv && (!in_zone || extra >= o.limit_iters) {
@@ -493,28 +500,35 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
         // Joints at a limit whose step points outwards are held there (active set): their
         // columns and secondary velocities are removed and the step solved again.
         let mut any_locked = false;
-        for (i, ((&qi, &d), j)) in data.q.iter().zip(&data.dq).zip(&model.joints).enumerate() {
+        for (i, ((&qi, &d), j)) in data
+            .ik
+            .q
+            .iter()
+            .zip(&data.ik.dq)
+            .zip(&model.joints)
+            .enumerate()
+        {
             let lk = !j.wraps() && ((qi <= j.lower && d < 0.0) || (qi >= j.upper && d > 0.0));
-            data.locked[i] = lk;
+            data.ik.locked[i] = lk;
             if lk {
-                remove_column(&mut normal, &data.jac[i], data.z[i], inv_l0, null);
-                data.z[i] = 0.0;
+                remove_column(&mut normal, &data.jac[i], data.ik.z[i], inv_l0, null);
+                data.ik.z[i] = 0.0;
                 any_locked = true;
             }
         }
         if any_locked && !dls_step(data, &normal, &e, inv_l0, null, true) {
             break;
         }
-        let step2: f64 = data.dq.iter().map(|d| d * d).sum();
+        let step2: f64 = data.ik.dq.iter().map(|d| d * d).sum();
         // Trust region on the joint step (rad or m).
         let scale = if step2 > 1.0 { 1.0 / step2.sqrt() } else { 1.0 };
-        for ((t, &qi), &d) in data.q_trial.iter_mut().zip(&data.q).zip(&data.dq) {
+        for ((t, &qi), &d) in data.ik.q_trial.iter_mut().zip(&data.ik.q).zip(&data.ik.dq) {
             *t = qi + scale * d;
         }
-        let mut qt = std::mem::take(&mut data.q_trial);
+        let mut qt = std::mem::take(&mut data.ik.q_trial);
         model.project_to_limits(&mut qt);
         fk_trial(model, data, &qt);
-        data.q_trial = qt;
+        data.ik.q_trial = qt;
         iters += 1;
         let (et, pet, ret) = residual(target, &data.tcp, l0);
         let cost_t = et.norm_squared();
@@ -536,12 +550,13 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
             }
             if secondary {
                 // End the secondary phase when it no longer gains margin.
-                let (m_t, _) = limit_push(model, &data.q_trial, o.limit_zone, 0.0, &mut data.z);
+                let (m_t, _) =
+                    limit_push(model, &data.ik.q_trial, o.limit_zone, 0.0, &mut data.ik.z);
                 if m_t < margin + SECONDARY_MIN_GAIN {
                     extra = extra.max(o.limit_iters);
                 }
             }
-            std::mem::swap(&mut data.q, &mut data.q_trial);
+            std::mem::swap(&mut data.ik.q, &mut data.ik.q_trial);
             (e, pe, re, cost) = (et, pet, ret, cost_t);
             if !ever_conv && !conv_t && still == 0 {
                 // Slow linear convergence (a stationary point of a residual that is not zero,
@@ -552,10 +567,11 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
                 // then becomes step_prev by a swap; dot and norms compare it with the last one.
                 let (mut dot, mut n1, mut n0) = (0.0, 0.0, 0.0);
                 for ((&p, (&a, &b)), s) in data
+                    .ik
                     .step_prev
                     .iter()
-                    .zip(data.q.iter().zip(&data.q_trial))
-                    .zip(data.q_ext.iter_mut())
+                    .zip(data.ik.q.iter().zip(&data.ik.q_trial))
+                    .zip(data.ik.q_ext.iter_mut())
                 {
                     let d = a - b;
                     dot += d * p;
@@ -564,32 +580,38 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
                     *s = d;
                 }
                 let consistent = have_prev && n1 < n0 && dot > 0.0 && dot * dot > 0.98 * n1 * n0;
-                std::mem::swap(&mut data.step_prev, &mut data.q_ext);
+                std::mem::swap(&mut data.ik.step_prev, &mut data.ik.q_ext);
                 have_prev = true;
                 let r = (n1 / n0).sqrt();
                 if consistent && r > 0.5 {
                     let f = (r / (1.0 - r)).min(ext_f);
-                    for ((x, &qi), &d) in data.q_ext.iter_mut().zip(&data.q).zip(&data.step_prev) {
+                    for ((x, &qi), &d) in data
+                        .ik
+                        .q_ext
+                        .iter_mut()
+                        .zip(&data.ik.q)
+                        .zip(&data.ik.step_prev)
+                    {
                         *x = qi + f * d;
                     }
-                    let mut qx = std::mem::take(&mut data.q_ext);
+                    let mut qx = std::mem::take(&mut data.ik.q_ext);
                     model.project_to_limits(&mut qx);
                     fk_trial(model, data, &qx);
                     iters += 1;
                     let (ex, pex, rex) = residual(target, &data.tcp, l0);
                     let cost_x = ex.norm_squared();
                     if cost_x < cost {
-                        for ((p, &a), &b) in data.step_prev.iter_mut().zip(&qx).zip(&data.q) {
+                        for ((p, &a), &b) in data.ik.step_prev.iter_mut().zip(&qx).zip(&data.ik.q) {
                             *p = a - b;
                         }
-                        std::mem::swap(&mut data.q, &mut qx);
+                        std::mem::swap(&mut data.ik.q, &mut qx);
                         (e, pe, re, cost) = (ex, pex, rex, cost_x);
                         ext_f = (2.0 * ext_f).min(EXTRAPOLATE_MAX);
                     } else {
                         ext_f = 1.0;
                         undo_trial(data);
                     }
-                    data.q_ext = qx;
+                    data.ik.q_ext = qx;
                 }
             }
             mult = (mult * 0.5).max(MULT_MIN);
@@ -622,9 +644,9 @@ fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Atte
             undo_trial(data);
         }
     }
-    // Every exit leaves the frames and TCP of `data.q` in `data` (a rejected trial is undone
+    // Every exit leaves the frames and TCP of `data.ik.q` in `data` (a rejected trial is undone
     // before leaving).
-    data.frames_q.copy_from_slice(&data.q);
+    data.frames_q.copy_from_slice(&data.ik.q);
     data.frames_valid = true;
     Attempt {
         best,
@@ -646,8 +668,8 @@ pub fn solve_into(
 ) -> IkReport {
     let n = model.dof();
     debug_assert_eq!(seed_q.len(), n);
-    data.q.copy_from_slice(seed_q);
-    model.project_to_limits(&mut data.q);
+    data.ik.q.copy_from_slice(seed_q);
+    model.project_to_limits(&mut data.ik.q);
     let mut rng: Option<rand_chacha::ChaCha8Rng> = None;
     let mut best = Best::NONE;
     let mut report = IkReport {
@@ -661,9 +683,9 @@ pub fn solve_into(
     for a in 0..=opts.restarts {
         if a > 0 {
             let r = rng.get_or_insert_with(|| rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed));
-            let mut q = std::mem::take(&mut data.q);
+            let mut q = std::mem::take(&mut data.ik.q);
             model.random_configuration(r, &mut q);
-            data.q = q;
+            data.ik.q = q;
         }
         let at = attempt(model, data, target, opts);
         report.iterations += at.iters;
@@ -674,7 +696,7 @@ pub fn solve_into(
             report.pos_err = at.best.pe;
             report.rot_err = at.best.re;
             report.capped = at.capped;
-            q_out.copy_from_slice(&data.q_best);
+            q_out.copy_from_slice(&data.ik.q_best);
         }
         // A converged branch ends the search unless it sits closer to a limit than
         // `restart_margin` and restarts remain (another branch may keep the joints inside).
@@ -686,7 +708,7 @@ pub fn solve_into(
         // No attempt converged: polish the best one to stationarity (attempts with restarts
         // are abandoned when they stall, which is right for finding a branch but not for the
         // least-squares residual of an unreachable target).
-        data.q.copy_from_slice(q_out);
+        data.ik.q.copy_from_slice(q_out);
         let o = IkOptions {
             stall_iters: 0,
             ..*opts
@@ -698,7 +720,7 @@ pub fn solve_into(
             report.pos_err = at.best.pe;
             report.rot_err = at.best.re;
             report.capped = at.capped;
-            q_out.copy_from_slice(&data.q_best);
+            q_out.copy_from_slice(&data.ik.q_best);
         }
     }
     // The reported rotation error is the geodesic one (error_vector's norm equals it).

@@ -29,5 +29,5 @@ pub use metrics::{
 };
 pub use model::{Joint, JointKind, Model};
 pub use sequential::{SEQUENTIAL_MAX_ITERS, SeqOptions, SeqResult, WaypointStatus, solve_sequence};
-pub use shipped::{Robot, RobotSpec, SHIPPED_NAMES, TipChoice};
+pub use shipped::{Robot, RobotSpec, RobotView, SHIPPED_NAMES, TipChoice};
 pub use urdf::{ModelOptions, model_from_urdf, model_from_urdf_str};

@@ -130,8 +130,6 @@ pub struct Model {
     /// this is internal frame of the last joint → TCP (or tip).
     #[serde(skip)]
     pub(crate) last_to_tcp: Pose,
-    /// Collision bodies from the URDF's `<collision>` elements.
-    pub collision: super::collision::CollisionModel,
     /// The well-conditioned home configuration ([`super::auto_home`]), computed on first use.
     #[serde(skip)]
     pub(crate) auto_home: std::sync::OnceLock<Vec<f64>>,

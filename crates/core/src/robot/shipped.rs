@@ -1,6 +1,7 @@
 //! Shipped robots (embedded in the binary so the names work from any directory) and the
 //! resolution of a ROBOT argument: a shipped name or a URDF path.
 
+use super::collision::{GeometryModel, MeshSearch};
 use super::model::Model;
 use super::urdf::{ModelOptions, model_from_urdf_str};
 use crate::math::{Pose, Vec3};
@@ -23,6 +24,18 @@ pub struct RobotSpec {
     pub default_tip: Option<String>,
     /// `tip_from_tcp` for the default tip (identity for third-party URDFs).
     pub tcp_offset: Pose,
+}
+
+/// One robot as a run uses it, borrowed: its description, kinematic model and geometry model
+/// (what the recorder draws).
+#[derive(Clone, Copy, Debug)]
+pub struct RobotView<'a> {
+    /// The description the models were built from.
+    pub spec: &'a RobotSpec,
+    /// The kinematic chain (with the run's tip).
+    pub model: &'a Model,
+    /// The collision geometry of the chain's links.
+    pub geometry: &'a GeometryModel,
 }
 
 /// Marker for the shipped-or-path resolution.
@@ -103,5 +116,11 @@ impl RobotSpec {
             },
         };
         model_from_urdf_str(&self.urdf, &self.origin, &opts)
+    }
+
+    /// The geometry model of `model` (built from this description) from the URDF's
+    /// `<collision>` elements, meshes found through `search`.
+    pub fn geometry(&self, model: &Model, search: &MeshSearch) -> Result<GeometryModel> {
+        GeometryModel::from_urdf_str(&self.urdf, model, search)
     }
 }

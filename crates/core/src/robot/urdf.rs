@@ -1,9 +1,9 @@
 //! URDF → [`Model`]: the serial chain from the root link to a tip link.
 //!
 //! Read: links, joints (revolute, continuous, prismatic, fixed), origins, axes, limits,
-//! `<mimic>` (reported; the chain treats every chain joint as independent), and `<collision>`
-//! elements (with their meshes, [`super::collision`]), and each link's `<inertial>` (finite,
-//! mass ≥ 0; [`super::Inertial`]). Ignored: visuals, dynamics,
+//! `<mimic>` (reported; the chain treats every chain joint as independent), and each link's
+//! `<inertial>` (finite, mass ≥ 0; [`super::Inertial`]). The `<collision>` elements are the
+//! geometry model's ([`super::collision::GeometryModel::from_urdf`]). Ignored: visuals, dynamics,
 //! calibration, safety controllers, transmissions, gazebo tags. Off-chain movable joints are
 //! held at zero when placing off-chain link frames.
 //!
@@ -443,9 +443,7 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, origin: &str, opts: &ModelOptions
             ),
         ));
     }
-    let collision = super::collision::build(robot, origin, &links, joints.len())?;
     Ok(Model {
-        collision,
         name: robot.name.clone(),
         origin: origin.to_owned(),
         root_link: root.to_owned(),

@@ -13,6 +13,7 @@ pub use file::{
 };
 
 use crate::math::{Pose, quat};
+use crate::robot::collision::{GeometryModel, MeshSearch};
 use crate::robot::{Model, Robot, RobotSpec, TipChoice};
 use crate::{Error, Result};
 
@@ -356,9 +357,9 @@ impl Scene {
         self.object.len()
     }
 
-    /// Resolves the scene's robot: a shipped name or a URDF path (relative paths are taken
+    /// The scene's robot description: a shipped name or a URDF path (relative paths are taken
     /// relative to `base_dir`), with the scene's tip and TCP offset when given.
-    pub fn robot_model(&self, base_dir: &std::path::Path, src: &str) -> Result<Model> {
+    pub fn robot_spec(&self, base_dir: &std::path::Path, src: &str) -> Result<RobotSpec> {
         let r = &self.file.robot;
         let mut spec: RobotSpec = match (&r.name, &r.urdf) {
             (Some(n), None) => {
@@ -383,16 +384,45 @@ impl Scene {
         if let Some(o) = &r.tcp_offset {
             spec.tcp_offset = pose_from_file(o, src, "robot.tcp_offset", &mut Vec::new())?;
         }
-        spec.build(&TipChoice::Default).map_err(|e| {
-            let msg = e.to_string();
-            let field = if r.tip.is_some() && msg.contains("tip") {
-                "robot.tip"
-            } else if r.urdf.is_some() {
-                "robot.urdf"
-            } else {
-                "robot.name"
-            };
-            err(src, field, msg)
-        })
+        Ok(spec)
+    }
+
+    /// The scene's robot model ([`Self::robot_spec`] with its default tip).
+    pub fn robot_model(&self, base_dir: &std::path::Path, src: &str) -> Result<Model> {
+        let spec = self.robot_spec(base_dir, src)?;
+        spec.build(&TipChoice::Default)
+            .map_err(|e| self.robot_err(src, &e))
+    }
+
+    /// The scene's robot description, model and collision geometry (meshes found through
+    /// `search`).
+    pub fn robot(
+        &self,
+        base_dir: &std::path::Path,
+        src: &str,
+        search: &MeshSearch,
+    ) -> Result<(RobotSpec, Model, GeometryModel)> {
+        let spec = self.robot_spec(base_dir, src)?;
+        let model = spec
+            .build(&TipChoice::Default)
+            .map_err(|e| self.robot_err(src, &e))?;
+        let geometry = spec
+            .geometry(&model, search)
+            .map_err(|e| self.robot_err(src, &e))?;
+        Ok((spec, model, geometry))
+    }
+
+    /// A robot-building error, named after the scene field that chose the robot.
+    fn robot_err(&self, src: &str, e: &Error) -> Error {
+        let r = &self.file.robot;
+        let msg = e.to_string();
+        let field = if r.tip.is_some() && msg.contains("tip") {
+            "robot.tip"
+        } else if r.urdf.is_some() {
+            "robot.urdf"
+        } else {
+            "robot.name"
+        };
+        err(src, field, msg)
     }
 }

@@ -114,8 +114,8 @@ impl PanelApp {
                     } else {
                         ui.colored_label(RED, "FAIL");
                     }
-                    ui.label(format!("{:.4}", s.value));
-                    ui.label(format!("{:.4}", s.threshold));
+                    ui.label(physv2a_core::view::fmt_value(s.value));
+                    ui.label(physv2a_core::view::fmt_value(s.threshold));
                     ui.label(s.frame.map_or("-".into(), |f| f.to_string()));
                     ui.end_row();
                 }

@@ -205,7 +205,8 @@ impl PanelApp {
             match done.result {
                 Ok(t) => {
                     if let Some(link) = &mut self.live
-                        && let Err(e) = link.log(&t, done.generation as i64)
+                        && let Err(e) =
+                            link.log(&t, self.ws.context.robot(), done.generation as i64)
                     {
                         self.live_status = Some(format!("live link: {e}"));
                     }
@@ -245,10 +246,10 @@ impl PanelApp {
         let path = dir.join(format!("{}.session.json", self.session_name));
         {
             let rid = session.recording_id();
-            let spec = physv2a_core::robot::Robot::resolve(&t.robot.origin).ok();
             let rrd = physv2a_core::session::rrd_path(&path);
+            let robot = self.ws.context.robot();
             session.save_pair::<crate::Error>(&path, Some(&rrd), |p| {
-                Ok(physv2a_record::save_rrd(t, spec.as_ref(), p, &rid)?)
+                Ok(physv2a_record::save_rrd(t, Some(robot), p, &rid)?)
             })?;
         }
         Ok(path)

@@ -83,8 +83,8 @@ impl PanelApp {
                                     ..
                                 } => {
                                     ui.colored_label(RED, stage.as_str());
-                                    ui.label(format!("{value:.4}"));
-                                    ui.label(format!("{threshold:.4}"));
+                                    ui.label(physv2a_core::view::fmt_value(*value));
+                                    ui.label(physv2a_core::view::fmt_value(*threshold));
                                     ui.label(frame.map_or("-".into(), |f| f.to_string()));
                                 }
                             }

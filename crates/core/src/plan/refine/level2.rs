@@ -142,7 +142,10 @@ pub fn run(
     let model = ctx.model;
     let n = joints.len();
     let mut out = Level2::default();
-    let held = input.tcp.first().and_then(|g| super::held_object(ctx, g));
+    let mut probe = input
+        .tcp
+        .first()
+        .and_then(|g| super::collision_probe(ctx, g));
     if n == 0 {
         return out;
     }
@@ -255,7 +258,7 @@ pub fn run(
                     }
                     let e = objective::eval_config(model, data, &tq[i], s.l0_m, s.eps);
                     if !super::frame_feasible(ctx, &e)
-                        || !super::collision_free(ctx, data, t, held.as_ref())
+                        || !super::collision_free(ctx, data, t, probe.as_mut())
                     {
                         ok = false;
                         break;

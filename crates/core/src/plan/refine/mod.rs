@@ -159,14 +159,14 @@ pub(crate) fn frame_feasible(ctx: &GateContext<'_>, e: &FrameEval) -> bool {
     e.margin >= s.joint_limit_margin && e.sigma_min >= s.sigma_min_safe && e.kappa <= s.kappa_safe
 }
 
-/// The held object of the `collision` stage for the grasp whose TCP is `grasp` (the gate's TCP
-/// at frame 0), when the stage is on and the scene gives the object's geometry.
-pub(crate) fn held_object(
+/// The `collision` stage's probe (held object and geometry scratch) for the grasp whose TCP is
+/// `grasp` (the gate's TCP at frame 0), when the stage is on.
+pub(crate) fn collision_probe(
     ctx: &GateContext<'_>,
     grasp: &crate::math::Pose,
-) -> Option<crate::robot::collision::HeldObject> {
+) -> Option<super::collision::CollisionProbe> {
     let cc = ctx.collision.as_ref()?;
-    cc.held(&super::gate::tcp_from_object(ctx, grasp))
+    Some(cc.probe(&super::gate::tcp_from_object(ctx, grasp)))
 }
 
 /// The `collision` stage at one waypoint, for the configuration of the last FK in `data`: true
@@ -174,15 +174,14 @@ pub(crate) fn held_object(
 /// updates that pass it.
 pub(crate) fn collision_free(
     ctx: &GateContext<'_>,
-    data: &mut Data,
+    data: &Data,
     t: usize,
-    held: Option<&crate::robot::collision::HeldObject>,
+    probe: Option<&mut super::collision::CollisionProbe>,
 ) -> bool {
-    let Some(cc) = &ctx.collision else {
+    let (Some(cc), Some(probe)) = (&ctx.collision, probe) else {
         return true;
     };
-    crate::robot::collision::check::place_after_fk(ctx.model, data);
-    crate::robot::collision::closest(ctx.model, &cc.setup, held, &cc.rule(t), data)
+    cc.closest_after_fk(data, probe, t)
         .is_none_or(|c| c.clearance() >= 0.0)
 }
 

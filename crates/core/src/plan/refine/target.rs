@@ -44,7 +44,7 @@ pub fn build(
         tol_rot_rad: rs.fk_tol_rot_rad,
         ik: super::ik_options(ctx, candidate),
     };
-    let held = tcp.first().and_then(|g| super::held_object(ctx, g));
+    let mut probe = tcp.first().and_then(|g| super::collision_probe(ctx, g));
     let mut options = Vec::with_capacity(joints.len());
     let mut targets = Vec::with_capacity(joints.len());
     for (t, (q, e)) in joints.iter().zip(evals).enumerate() {
@@ -55,7 +55,7 @@ pub fn build(
             nullspace::walk(ctx.model, data, &tcp[t], q, &opts, |qn, d| {
                 let en = objective::eval_current(ctx.model, d, qn, s.l0_m, s.eps);
                 let ok = super::frame_feasible(ctx, &en)
-                    && super::collision_free(ctx, d, t, held.as_ref());
+                    && super::collision_free(ctx, d, t, probe.as_mut());
                 if ok {
                     seen.push((qn.to_vec(), en));
                 }

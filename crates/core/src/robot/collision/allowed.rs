@@ -20,6 +20,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use super::check::{bodies_separation, place};
+use super::{GeometryData, GeometryModel};
 use crate::robot::{Data, Model};
 
 /// Random configurations sampled (MoveIt's default sampling density).
@@ -100,20 +101,15 @@ pub fn default_configuration(model: &Model) -> Vec<f64> {
 }
 
 /// Links (indices into `model.links`) that have collision bodies, in link order.
-pub(crate) fn links_with_bodies(model: &Model) -> Vec<usize> {
-    let mut v: Vec<usize> = model
-        .collision
-        .bodies
-        .iter()
-        .map(|b| b.link_index)
-        .collect();
+pub(crate) fn links_with_bodies(geometry: &GeometryModel) -> Vec<usize> {
+    let mut v: Vec<usize> = geometry.bodies.iter().map(|b| b.link_index).collect();
     v.dedup();
     v
 }
 
 /// Parent–child pairs, skipping links without geometry.
-pub(crate) fn adjacent(model: &Model) -> Vec<(usize, usize)> {
-    let with: std::collections::HashSet<usize> = links_with_bodies(model).into_iter().collect();
+pub(crate) fn adjacent(model: &Model, geometry: &GeometryModel) -> Vec<(usize, usize)> {
+    let with: std::collections::HashSet<usize> = links_with_bodies(geometry).into_iter().collect();
     let mut out = Vec::new();
     for &l in &with {
         let mut p = model.links[l].parent;
@@ -132,29 +128,30 @@ pub(crate) fn adjacent(model: &Model) -> Vec<(usize, usize)> {
 
 /// Whether links `a` and `b` are in contact at the placed configuration.
 fn in_contact(
-    model: &Model,
-    data: &Data,
+    geometry: &GeometryModel,
+    data: &GeometryData,
     by_link: &BTreeMap<usize, Vec<usize>>,
     a: usize,
     b: usize,
 ) -> bool {
     by_link[&a].iter().any(|&i| {
         by_link[&b].iter().any(|&j| {
-            bodies_separation(model, data, i, j, CONTACT_TOL)
+            bodies_separation(geometry, data, i, j, CONTACT_TOL)
                 .is_some_and(|s| s.distance < CONTACT_TOL)
         })
     })
 }
 
-/// Computes the disabled pairs of `model` (rules 1–4 above).
-pub fn compute(model: &Model) -> AllowedPairs {
+/// Computes the disabled pairs of `model` with `geometry`'s bodies (rules 1–4 above; the
+/// geometry's own `allowed` is not read).
+pub fn compute(model: &Model, geometry: &GeometryModel) -> AllowedPairs {
     use rand::SeedableRng as _;
-    let links = links_with_bodies(model);
+    let links = links_with_bodies(geometry);
     let mut by_link: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
-    for (i, b) in model.collision.bodies.iter().enumerate() {
+    for (i, b) in geometry.bodies.iter().enumerate() {
         by_link.entry(b.link_index).or_default().push(i);
     }
-    let adjacent = adjacent(model);
+    let adjacent = adjacent(model, geometry);
     let mut reasons: BTreeMap<(usize, usize), DisabledReason> = adjacent
         .iter()
         .map(|&p| (p, DisabledReason::Adjacent))
@@ -168,10 +165,11 @@ pub fn compute(model: &Model) -> AllowedPairs {
         }
     }
     let mut data = Data::new(model);
+    let mut gdata = GeometryData::new(geometry);
     let mut q = default_configuration(model);
-    place(model, &mut data, &q);
+    place(model, geometry, &mut data, &mut gdata, &q);
     open.retain(|&(a, b)| {
-        if in_contact(model, &data, &by_link, a, b) {
+        if in_contact(geometry, &gdata, &by_link, a, b) {
             reasons.insert((a, b), DisabledReason::Default);
             false
         } else {
@@ -182,9 +180,9 @@ pub fn compute(model: &Model) -> AllowedPairs {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(SEED);
     for _ in 0..SAMPLES {
         model.random_configuration(&mut rng, &mut q);
-        place(model, &mut data, &q);
+        place(model, geometry, &mut data, &mut gdata, &q);
         for (h, &(a, b)) in hits.iter_mut().zip(&open) {
-            if in_contact(model, &data, &by_link, a, b) {
+            if in_contact(geometry, &gdata, &by_link, a, b) {
                 *h += 1;
             }
         }
@@ -222,12 +220,5 @@ impl AllowedPairs {
     /// The checked link pairs as link indices (for [`super::CollisionSetup::new`]).
     pub fn checked_links(&self) -> &[(usize, usize)] {
         &self.checked_idx
-    }
-}
-
-impl Model {
-    /// The disabled and checked link pairs ([`compute`]), computed on first use.
-    pub fn allowed_collisions(&self) -> &AllowedPairs {
-        self.collision.allowed.get_or_init(|| compute(self))
     }
 }

@@ -10,6 +10,7 @@ use serde::Serialize;
 
 use super::body::{Body, Core};
 use super::distance::{Separation, above_table, separation};
+use super::{GeometryData, GeometryModel};
 use crate::math::{Pose, Vec3};
 use crate::robot::{Data, Model, fk};
 
@@ -17,7 +18,7 @@ use crate::robot::{Data, Model, fk};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Party {
-    /// A robot body (index into [`super::CollisionModel::bodies`]).
+    /// A robot body (index into [`super::GeometryModel::bodies`]).
     Body(usize),
     /// The held object.
     Object,
@@ -80,16 +81,18 @@ pub struct CollisionSetup {
 }
 
 impl CollisionSetup {
-    /// The setup for `model`: the link pairs `checked` (link indices; the model's
-    /// [`Model::allowed_collisions`] unless the settings replace them) expanded to body pairs.
+    /// The setup for `model` and its `geometry`: the link pairs `checked` (link indices; the
+    /// geometry's [`GeometryModel::allowed_collisions`] unless the settings replace them)
+    /// expanded to body pairs.
     pub fn new(
         model: &Model,
+        geometry: &GeometryModel,
         checked: &[(usize, usize)],
         table_z: f64,
         self_margin: f64,
         table_margin: f64,
     ) -> Self {
-        let bodies = &model.collision.bodies;
+        let bodies = &geometry.bodies;
         let mut pairs = Vec::new();
         for (i, a) in bodies.iter().enumerate() {
             for (j, b) in bodies.iter().enumerate().skip(i + 1) {
@@ -105,13 +108,14 @@ impl CollisionSetup {
         // Bodies touching the table in the default configuration are mounted on it (MoveIt's
         // "default" rule applied to the table): not checked against it.
         let mut data = Data::new(model);
+        let mut gdata = GeometryData::new(geometry);
         let q = super::allowed::default_configuration(model);
-        place(model, &mut data, &q);
+        place(model, geometry, &mut data, &mut gdata, &q);
         let table_bodies = (0..bodies.len())
             .filter(|&i| {
                 let b = &bodies[i];
                 b.after_joint.is_some()
-                    && above_table(&b.core, b.radius, &data.bodies[i], table_z).distance
+                    && above_table(&b.core, b.radius, &gdata.cores[i], table_z).distance
                         > table_margin.max(0.0)
             })
             .collect();
@@ -156,22 +160,28 @@ impl Closest {
     }
 }
 
-/// FK at `q` and the world pose and bounding-sphere centre of every body, into `data`.
+/// FK at `q` into `data`, then the world pose and bounding-sphere centre of every body into
+/// `gdata`.
 #[inline]
-pub fn place(model: &Model, data: &mut Data, q: &[f64]) {
+pub fn place(
+    model: &Model,
+    geometry: &GeometryModel,
+    data: &mut Data,
+    gdata: &mut GeometryData,
+    q: &[f64],
+) {
     fk(model, data, q);
-    place_after_fk(model, data);
+    place_after_fk(geometry, data, gdata);
 }
 
-/// The body poses from the frames of the last FK.
+/// The body poses from the joint frames of the last FK in `data`.
 #[inline]
-pub(crate) fn place_after_fk(model: &Model, data: &mut Data) {
-    for ((b, pose), c) in model
-        .collision
+pub fn place_after_fk(geometry: &GeometryModel, data: &Data, gdata: &mut GeometryData) {
+    for ((b, pose), c) in geometry
         .bodies
         .iter()
-        .zip(data.bodies.iter_mut())
-        .zip(data.centers.iter_mut())
+        .zip(gdata.cores.iter_mut())
+        .zip(gdata.centers.iter_mut())
     {
         *pose = match b.after_joint {
             Some(k) => data.frames[k].mul(&b.joint_from_core),
@@ -183,48 +193,49 @@ pub(crate) fn place_after_fk(model: &Model, data: &mut Data) {
 
 /// Signed distance of placed bodies `i` and `j`.
 #[inline]
-fn pair_separation(bodies: &[Body], data: &Data, i: usize, j: usize) -> Separation {
+fn pair_separation(bodies: &[Body], data: &GeometryData, i: usize, j: usize) -> Separation {
     separation(
         &bodies[i].core,
         bodies[i].radius,
-        &data.bodies[i],
+        &data.cores[i],
         &bodies[j].core,
         bodies[j].radius,
-        &data.bodies[j],
+        &data.cores[j],
     )
 }
 
 #[inline]
-fn lower_bound(bodies: &[Body], data: &Data, i: usize, j: usize) -> f64 {
+fn lower_bound(bodies: &[Body], data: &GeometryData, i: usize, j: usize) -> f64 {
     (data.centers[i] - data.centers[j]).norm() - bodies[i].bound_radius - bodies[j].bound_radius
 }
 
 /// Signed distance of bodies `i` and `j` at the placed configuration, or `None` when their
 /// bounding spheres are more than `cutoff` apart (the distance is then larger than `cutoff`).
 pub(crate) fn bodies_separation(
-    model: &Model,
-    data: &Data,
+    geometry: &GeometryModel,
+    data: &GeometryData,
     i: usize,
     j: usize,
     cutoff: f64,
 ) -> Option<Separation> {
-    let b = &model.collision.bodies;
+    let b = &geometry.bodies;
     if lower_bound(b, data, i, j) > cutoff {
         return None;
     }
     Some(pair_separation(b, data, i, j))
 }
 
-/// The pair with the smallest clearance at the configuration placed by [`place`], or `None`
-/// when nothing is checked (no geometry).
+/// The pair with the smallest clearance at the configuration placed by [`place`] (`data` holds
+/// its TCP, `gdata` its bodies), or `None` when nothing is checked (no geometry).
 pub fn closest(
-    model: &Model,
+    geometry: &GeometryModel,
     setup: &CollisionSetup,
     object: Option<&HeldObject>,
     rule: &FrameRule,
-    data: &mut Data,
+    data: &Data,
+    gdata: &mut GeometryData,
 ) -> Option<Closest> {
-    let bodies = &model.collision.bodies;
+    let bodies = &geometry.bodies;
     let mut best: Option<Closest> = None;
     let mut best_c = f64::INFINITY;
     let offer = |best: &mut Option<Closest>, best_c: &mut f64, c: Closest| {
@@ -242,10 +253,10 @@ pub fn closest(
         } else {
             setup.table_margin
         };
-        if data.centers[i].z - b.bound_radius - setup.table_z - required >= best_c {
+        if gdata.centers[i].z - b.bound_radius - setup.table_z - required >= best_c {
             continue;
         }
-        let s = above_table(&b.core, b.radius, &data.bodies[i], setup.table_z);
+        let s = above_table(&b.core, b.radius, &gdata.cores[i], setup.table_z);
         offer(
             &mut best,
             &mut best_c,
@@ -276,12 +287,12 @@ pub fn closest(
     // Robot pairs: the pair with the smallest bound first, then every pair whose bound is
     // below the best clearance.
     let m = setup.self_margin;
-    data.lbs.clear();
+    gdata.lbs.clear();
     let mut first = None;
     let mut first_lb = f64::INFINITY;
     for (k, &(i, j)) in setup.pairs.iter().enumerate() {
-        let lb = lower_bound(bodies, data, i, j);
-        data.lbs.push(lb);
+        let lb = lower_bound(bodies, gdata, i, j);
+        gdata.lbs.push(lb);
         if lb < first_lb {
             first_lb = lb;
             first = Some(k);
@@ -292,11 +303,11 @@ pub fn closest(
         if n > 0 && Some(k) == first {
             continue;
         }
-        if data.lbs[k] - m >= best_c {
+        if gdata.lbs[k] - m >= best_c {
             continue;
         }
         let (i, j) = setup.pairs[k];
-        let s = pair_separation(bodies, data, i, j);
+        let s = pair_separation(bodies, gdata, i, j);
         offer(
             &mut best,
             &mut best_c,
@@ -312,11 +323,11 @@ pub fn closest(
     if let (Some(o), Some(op)) = (object, &object_pose) {
         for &i in &setup.object_bodies {
             let b = &bodies[i];
-            let lb = (data.centers[i] - op.pos).norm() - b.bound_radius - o.bound_radius;
+            let lb = (gdata.centers[i] - op.pos).norm() - b.bound_radius - o.bound_radius;
             if lb - m >= best_c {
                 continue;
             }
-            let s = separation(&b.core, b.radius, &data.bodies[i], &o.core, 0.0, op);
+            let s = separation(&b.core, b.radius, &gdata.cores[i], &o.core, 0.0, op);
             offer(
                 &mut best,
                 &mut best_c,
@@ -334,16 +345,11 @@ pub fn closest(
 
 /// The frame of every body (its URDF `<collision><origin>`, base frame) at `q`, in body order.
 /// Allocates; for drawing.
-pub fn body_frames(model: &Model, q: &[f64]) -> Vec<Pose> {
+pub fn body_frames(model: &Model, geometry: &GeometryModel, q: &[f64]) -> Vec<Pose> {
     let mut data = Data::new(model);
-    place(model, &mut data, q);
-    model
-        .collision
-        .bodies
-        .iter()
-        .zip(&data.bodies)
-        .map(|(b, core)| core.mul(&b.body_from_core.inverse()))
-        .collect()
+    let mut gdata = GeometryData::new(geometry);
+    place(model, geometry, &mut data, &mut gdata, q);
+    gdata.body_frames(geometry).collect()
 }
 
 /// One pair's distance at a configuration (`robot collide`).
@@ -359,18 +365,24 @@ pub struct PairDistance {
 
 /// Every enabled pair's exact distance and every moving body's height above the table at `q`,
 /// sorted closest first. Allocates; for the CLI and tests.
-pub fn all_distances(model: &Model, setup: &CollisionSetup, q: &[f64]) -> Vec<PairDistance> {
+pub fn all_distances(
+    model: &Model,
+    geometry: &GeometryModel,
+    setup: &CollisionSetup,
+    q: &[f64],
+) -> Vec<PairDistance> {
     let mut data = Data::new(model);
-    place(model, &mut data, q);
-    let labels = model.collision.labels();
-    let bodies = &model.collision.bodies;
+    let mut gdata = GeometryData::new(geometry);
+    place(model, geometry, &mut data, &mut gdata, q);
+    let labels = geometry.labels();
+    let bodies = &geometry.bodies;
     let mut out: Vec<PairDistance> = setup
         .pairs
         .iter()
         .map(|&(i, j)| PairDistance {
             a: labels[i].clone(),
             b: labels[j].clone(),
-            separation: pair_separation(bodies, &data, i, j),
+            separation: pair_separation(bodies, &gdata, i, j),
         })
         .collect();
     for &i in &setup.table_bodies {
@@ -380,7 +392,7 @@ pub fn all_distances(model: &Model, setup: &CollisionSetup, q: &[f64]) -> Vec<Pa
             separation: above_table(
                 &bodies[i].core,
                 bodies[i].radius,
-                &data.bodies[i],
+                &gdata.cores[i],
                 setup.table_z,
             ),
         });

@@ -3,13 +3,13 @@
 //! (parry's quickhull).
 
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, OnceLock, RwLock};
+use std::sync::Arc;
 
 use parry3d_f64::shape::ConvexPolyhedron;
 
-/// Where meshes are looked for. The process-wide value ([`set_mesh_search`]) is set by the CLI
-/// (`--package-path`, `--skip-missing-meshes`); by default it holds the directories of
-/// `ROS_PACKAGE_PATH`.
+/// Where meshes are looked for: an argument of building a robot's geometry
+/// ([`super::GeometryModel::from_urdf`]). The CLI builds it from `--package-path`,
+/// `--skip-missing-meshes` and `ROS_PACKAGE_PATH` ([`MeshSearch::from_env`]).
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct MeshSearch {
     /// Directories holding ROS packages (`package://pkg/x` → `dir/pkg/x`), searched in order.
@@ -18,26 +18,15 @@ pub struct MeshSearch {
     pub skip_missing: bool,
 }
 
-fn global() -> &'static RwLock<Option<MeshSearch>> {
-    static G: OnceLock<RwLock<Option<MeshSearch>>> = OnceLock::new();
-    G.get_or_init(|| RwLock::new(None))
-}
-
-/// Sets the process-wide mesh search (the CLI does this once, before loading robots).
-pub fn set_mesh_search(search: MeshSearch) {
-    *global().write().unwrap_or_else(|e| e.into_inner()) = Some(search);
-}
-
-/// The process-wide mesh search: the value set by [`set_mesh_search`], else `ROS_PACKAGE_PATH`.
-pub fn mesh_search() -> MeshSearch {
-    if let Some(s) = global().read().unwrap_or_else(|e| e.into_inner()).clone() {
-        return s;
-    }
-    MeshSearch {
-        package_paths: std::env::var_os("ROS_PACKAGE_PATH")
-            .map(|v| std::env::split_paths(&v).collect())
-            .unwrap_or_default(),
-        skip_missing: false,
+impl MeshSearch {
+    /// The directories of `ROS_PACKAGE_PATH` (none when it is unset), failing on a missing mesh.
+    pub fn from_env() -> Self {
+        Self {
+            package_paths: std::env::var_os("ROS_PACKAGE_PATH")
+                .map(|v| std::env::split_paths(&v).collect())
+                .unwrap_or_default(),
+            skip_missing: false,
+        }
     }
 }
 

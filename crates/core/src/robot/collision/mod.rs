@@ -1,7 +1,10 @@
 //! The robot's collision geometry (URDF `<collision>` elements) and distance queries on it.
 //!
-//! Part of the immutable [`crate::robot::Model`] (the robot owns its geometry); per-thread
-//! scratch (world poses of the bodies) lives in [`crate::robot::Data`]. Geometry queries are
+//! Pinocchio's split: the kinematic [`crate::robot::Model`] knows nothing of geometry. A
+//! [`GeometryModel`] (the bodies and the allowed pairs, built once from the URDF and the model,
+//! [`GeometryModel::from_urdf`]) is immutable and shared; [`GeometryData`] is the per-thread
+//! scratch (world poses of the bodies), beside the kinematics' [`crate::robot::Data`]. Geometry
+//! queries are
 //! parry's (`parry3d-f64`): closed-form segment–segment closest points for spheres and capsules,
 //! GJK/EPA for boxes, cylinders and mesh hulls. Which link pairs are checked is decided the way
 //! MoveIt's setup assistant does ([`allowed`]).
@@ -9,12 +12,12 @@
 pub mod allowed;
 mod body;
 pub mod check;
+mod data;
 pub mod distance;
 pub mod mesh;
 
 use std::collections::HashMap;
 use std::path::Path;
-use std::sync::OnceLock;
 
 use serde::Serialize;
 
@@ -22,30 +25,56 @@ pub use allowed::{AllowedPairs, DisabledPair, DisabledReason, SAMPLES as ALLOWED
 pub use body::{Body, Geometry, HullTriangles};
 pub use check::{
     Closest, CollisionSetup, FrameRule, HeldObject, PairDistance, Party, all_distances,
-    body_frames, closest, place,
+    body_frames, closest, place, place_after_fk,
 };
+pub use data::GeometryData;
 pub use distance::Separation;
-pub use mesh::{MeshSearch, mesh_search, set_mesh_search};
+pub use mesh::MeshSearch;
 
-use super::chain::ChainLink;
+use super::model::Model;
 use crate::math::Pose;
 use crate::{Error, Result};
 
-/// Every collision body of the robot, in link order.
+/// The robot's collision geometry: every collision body, in link order, and the link pairs
+/// that are checked. Immutable once built.
 #[derive(Clone, Debug, Default, Serialize)]
-pub struct CollisionModel {
+pub struct GeometryModel {
     /// The bodies.
     pub bodies: Vec<Body>,
     /// Links skipped because their mesh is missing (`--skip-missing-meshes`).
     pub skipped: Vec<String>,
     /// What was skipped and why (the CLI prints these; runs copy them into the trace).
     pub warnings: Vec<String>,
-    /// The disabled pairs, computed on first use ([`allowed::compute`]).
+    /// The disabled and checked link pairs ([`allowed::compute`]), computed when the model is
+    /// built.
     #[serde(skip)]
-    pub(crate) allowed: OnceLock<AllowedPairs>,
+    pub allowed: AllowedPairs,
 }
 
-impl CollisionModel {
+impl GeometryModel {
+    /// The geometry of `model`'s links from the URDF's `<collision>` elements, with the allowed
+    /// pairs. Mesh paths resolve against the URDF's folder (`model.origin`, when it is a file)
+    /// and `search`; a missing mesh is an error naming the link, unless `search.skip_missing`.
+    pub fn from_urdf(robot: &urdf_rs::Robot, model: &Model, search: &MeshSearch) -> Result<Self> {
+        let mut out = build(robot, model, search)?;
+        out.allowed = allowed::compute(model, &out);
+        Ok(out)
+    }
+
+    /// [`Self::from_urdf`] from URDF text.
+    pub fn from_urdf_str(text: &str, model: &Model, search: &MeshSearch) -> Result<Self> {
+        let robot = urdf_rs::read_from_string(text).map_err(|e| Error::UrdfParse {
+            origin: model.origin.clone(),
+            message: e.to_string(),
+        })?;
+        Self::from_urdf(&robot, model, search)
+    }
+
+    /// The disabled and checked link pairs.
+    pub fn allowed_collisions(&self) -> &AllowedPairs {
+        &self.allowed
+    }
+
     /// True when the robot has no collision geometry.
     pub fn is_empty(&self) -> bool {
         self.bodies.is_empty()
@@ -93,22 +122,19 @@ fn positive(origin: &str, link: &str, k: usize, field: &str, v: f64) -> Result<f
     }
 }
 
-/// Builds the collision bodies of `links` from the URDF. `origin` is the URDF's path (mesh
-/// paths resolve against its folder) or a shipped name.
-pub(crate) fn build(
-    robot: &urdf_rs::Robot,
-    origin: &str,
-    links: &[ChainLink],
-    dof: usize,
-) -> Result<CollisionModel> {
+/// Builds the collision bodies of `model.links` from the URDF. `model.origin` is the URDF's path
+/// (mesh paths resolve against its folder) or a shipped name.
+fn build(robot: &urdf_rs::Robot, model: &Model, search: &MeshSearch) -> Result<GeometryModel> {
+    let origin = model.origin.as_str();
+    let links = &model.links;
+    let dof = model.dof();
     let urdf_dir = Path::new(origin)
         .is_file()
         .then(|| Path::new(origin).parent().map(Path::to_path_buf))
         .flatten();
-    let search = mesh_search();
     let by_name: HashMap<&str, &urdf_rs::Link> =
         robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
-    let mut out = CollisionModel::default();
+    let mut out = GeometryModel::default();
     for (li, cl) in links.iter().enumerate() {
         let Some(link) = by_name.get(cl.name.as_str()) else {
             continue;
@@ -167,7 +193,7 @@ pub(crate) fn build(
                             ));
                         }
                     }
-                    match mesh::load_hull(filename, urdf_dir.as_deref(), &search, scale) {
+                    match mesh::load_hull(filename, urdf_dir.as_deref(), search, scale) {
                         Ok((path, h)) => {
                             let n = h.points().len();
                             hull = Some(h);

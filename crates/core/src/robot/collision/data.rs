@@ -1,0 +1,48 @@
+//! Per-thread scratch of the collision queries (Pinocchio's `GeometryData`): never shared,
+//! allocated once per thread or per trajectory, beside the kinematics' [`crate::robot::Data`].
+
+use super::GeometryModel;
+use crate::math::{Pose, Vec3};
+
+/// World poses of the bodies after the last [`super::place`], and the per-pair lower bounds of
+/// the last [`super::closest`].
+#[derive(Clone, Debug)]
+pub struct GeometryData {
+    /// World pose of every body's core (`base_from_core`), in body order.
+    pub(crate) cores: Vec<Pose>,
+    /// World position of every body's bounding-sphere centre.
+    pub(crate) centers: Vec<Vec3>,
+    /// Lower bounds of the checked pairs' distances.
+    pub(crate) lbs: Vec<f64>,
+}
+
+impl GeometryData {
+    /// Buffers sized for `geometry`.
+    pub fn new(geometry: &GeometryModel) -> Self {
+        let n = geometry.bodies.len();
+        Self {
+            cores: vec![Pose::IDENTITY; n],
+            centers: vec![Vec3::zeros(); n],
+            lbs: Vec::with_capacity(n * n / 2 + 1),
+        }
+    }
+
+    /// The frame of body `i` (its URDF `<collision><origin>`, base frame) after the last
+    /// [`super::place`].
+    pub fn body_frame(&self, geometry: &GeometryModel, i: usize) -> Pose {
+        self.cores[i].mul(&geometry.bodies[i].body_from_core.inverse())
+    }
+
+    /// The frame of every body (its URDF `<collision><origin>`, base frame) after the last
+    /// [`super::place`], in body order.
+    pub fn body_frames<'a>(
+        &'a self,
+        geometry: &'a GeometryModel,
+    ) -> impl Iterator<Item = Pose> + 'a {
+        geometry
+            .bodies
+            .iter()
+            .zip(&self.cores)
+            .map(|(b, core)| core.mul(&b.body_from_core.inverse()))
+    }
+}
