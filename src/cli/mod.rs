@@ -257,4 +257,37 @@ mod tests {
         );
         assert_eq!(exit_code(&anyhow::anyhow!("something else")), 1);
     }
+
+    #[test]
+    fn typed_errors_carry_their_exit_code() {
+        use physv2a_core::Error;
+        let code = |e: Error| exit_code(&anyhow::Error::new(e));
+        let too_large = Error::FileTooLarge {
+            path: "big.json".into(),
+            bytes: 1 << 30,
+            limit_mib: 256,
+        };
+        assert!(
+            too_large
+                .to_string()
+                .starts_with("big.json: (file): is 1073741824 bytes")
+        );
+        assert_eq!(code(too_large), 2);
+        let reply = Error::BadReply {
+            endpoint: "http://127.0.0.1:1/v1".into(),
+            field: "(reply)".into(),
+            message: "not JSON".into(),
+        };
+        assert_eq!(code(reply), 2);
+        let internal = Error::Internal {
+            what: "rendering a figure",
+            message: "font".into(),
+        };
+        assert_eq!(code(internal), 1);
+        let window = physv2a_panel::Error::Window {
+            which: "panel",
+            message: "no display".into(),
+        };
+        assert_eq!(exit_code(&anyhow::Error::new(window)), 1);
+    }
 }

@@ -48,6 +48,42 @@ pub enum Error {
         message: String,
     },
 
+    /// An input file larger than [`crate::limits::MAX_FILE_BYTES`], refused before it is read.
+    #[error(
+        "{path}: (file): is {bytes} bytes, larger than the {limit_mib} MiB limit for input files"
+    )]
+    FileTooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its size.
+        bytes: u64,
+        /// The limit (MiB).
+        limit_mib: u64,
+    },
+
+    /// A remote service (the VLM endpoint) answered, but not in the shape its protocol or the
+    /// prompt requires: not JSON, a missing field, a value out of range. Bad input (exit 2):
+    /// the reply is the program's input.
+    #[error("{endpoint}: {field}: {message}")]
+    BadReply {
+        /// The endpoint, without credentials.
+        endpoint: String,
+        /// The field of the reply, or `(reply)` for the whole of it.
+        field: String,
+        /// What is wrong, with the start of the reply.
+        message: String,
+    },
+
+    /// A failure no input caused: a serialiser or renderer that failed, a broken invariant.
+    /// Exit code 1.
+    #[error("{what}: {message}")]
+    Internal {
+        /// What was being done.
+        what: &'static str,
+        /// What failed.
+        message: String,
+    },
+
     /// A value given by the user (command line, settings, scene, model file) is invalid.
     #[error("{source_name}: {field}: {message}")]
     InvalidInput {
@@ -65,8 +101,12 @@ impl Error {
     pub fn is_bad_input(&self) -> bool {
         match self {
             Self::Io { action, .. } => *action == "reading",
-            Self::UrdfParse { .. } | Self::UrdfModel { .. } | Self::InvalidInput { .. } => true,
-            Self::Remote { .. } => false,
+            Self::UrdfParse { .. }
+            | Self::UrdfModel { .. }
+            | Self::InvalidInput { .. }
+            | Self::FileTooLarge { .. }
+            | Self::BadReply { .. } => true,
+            Self::Remote { .. } | Self::Internal { .. } => false,
         }
     }
 

@@ -166,15 +166,11 @@ fn check_size(path: &Path) -> Result<()> {
         && m.is_file()
         && m.len() > max
     {
-        return Err(Error::invalid(
-            path.display().to_string(),
-            "(file)",
-            format!(
-                "is {} bytes, larger than the {} MiB limit for input files",
-                m.len(),
-                max / (1024 * 1024)
-            ),
-        ));
+        return Err(Error::FileTooLarge {
+            path: path.to_path_buf(),
+            bytes: m.len(),
+            limit_mib: max / (1024 * 1024),
+        });
     }
     Ok(())
 }

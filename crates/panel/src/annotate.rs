@@ -593,7 +593,7 @@ impl eframe::App for Annotator {
 }
 
 /// Opens the annotator window (blocks until it is closed).
-pub fn run(dir: &Path, name: &str) -> physv2a_core::Result<()> {
+pub fn run(dir: &Path, name: &str) -> crate::Result<()> {
     let mut app = Annotator::open(dir, name)?;
     if let Some(p) = super::prefs::default_path() {
         app.remember_view(p);
@@ -609,7 +609,8 @@ pub fn run(dir: &Path, name: &str) -> physv2a_core::Result<()> {
         options,
         Box::new(|_cc| Ok(Box::new(app))),
     )
-    .map_err(|e| {
-        physv2a_core::Error::invalid("gui", "window", format!("cannot open the annotator: {e}"))
+    .map_err(|e| crate::Error::Window {
+        which: "annotator",
+        message: e.to_string(),
     })
 }

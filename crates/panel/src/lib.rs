@@ -33,6 +33,17 @@ pub enum Error {
     /// The recorder failed (the live link or a saved recording).
     #[error(transparent)]
     Record(#[from] physv2a_record::Error),
+    /// The window could not be opened (no display, no graphics driver). Not bad input (exit 1).
+    #[error("cannot open the {which}: {message}")]
+    Window {
+        /// `panel` or `annotator`.
+        which: &'static str,
+        /// What eframe said.
+        message: String,
+    },
+    /// "Save session" before the first run finished: there is no trace to save.
+    #[error("nothing has run yet: no session to save")]
+    NothingToSave,
 }
 
 impl Error {
@@ -41,6 +52,7 @@ impl Error {
         match self {
             Self::Core(e) => e.is_bad_input(),
             Self::Record(e) => e.is_bad_input(),
+            Self::Window { .. } | Self::NothingToSave => false,
         }
     }
 }
@@ -90,10 +102,9 @@ pub fn run(
         ..Default::default()
     };
     eframe::run_native("physv2a", options, Box::new(|_cc| Ok(Box::new(app)))).map_err(|e| {
-        Error::Core(physv2a_core::Error::invalid(
-            "gui",
-            "window",
-            format!("cannot open the panel: {e}"),
-        ))
+        Error::Window {
+            which: "panel",
+            message: e.to_string(),
+        }
     })
 }

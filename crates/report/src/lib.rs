@@ -16,7 +16,10 @@ const COLOURS: [RGBColor; 6] = [
 ];
 
 fn err(e: impl std::fmt::Display) -> physv2a_core::Error {
-    physv2a_core::Error::invalid("figure", "svg", e.to_string())
+    physv2a_core::Error::Internal {
+        what: "rendering a figure",
+        message: e.to_string(),
+    }
 }
 
 /// Grouped bars: task success rate per task (and over all tasks) for every method.

@@ -157,10 +157,18 @@ pub fn call(settings: &VlmSettings, prompt: &Prompt) -> Result<Reply> {
     }
 }
 
+fn bad_reply(endpoint: &str, field: impl Into<String>, message: String) -> Error {
+    Error::BadReply {
+        endpoint: endpoint.to_owned(),
+        field: field.into(),
+        message,
+    }
+}
+
 /// `choices[0].message.content` of a chat-completions reply.
 fn message_content(text: &str, endpoint: &str) -> Result<String> {
     let v: Value = serde_json::from_str(text).map_err(|e| {
-        Error::invalid(
+        bad_reply(
             endpoint,
             "(reply)",
             format!("not JSON ({e}): {}", head(text)),
@@ -170,7 +178,7 @@ fn message_content(text: &str, endpoint: &str) -> Result<String> {
         .and_then(Value::as_str)
         .map(str::to_owned)
         .ok_or_else(|| {
-            Error::invalid(
+            bad_reply(
                 endpoint,
                 "choices[0].message.content",
                 format!("is missing: {}", head(text)),
@@ -211,7 +219,7 @@ pub struct ParsedReply {
 /// Parses the message content strictly: JSON (possibly fenced), `phases` with every phase and
 /// axis and nothing else, values in [0, 1].
 pub fn parse_reply(content: &str, endpoint: &str) -> Result<ParsedReply> {
-    let bad = |field: String, msg: String| Error::invalid(endpoint, field, msg);
+    let bad = |field: String, msg: String| bad_reply(endpoint, field, msg);
     let v = json_in(content).ok_or_else(|| {
         bad(
             "(reply)".into(),

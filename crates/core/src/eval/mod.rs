@@ -147,7 +147,10 @@ pub fn evaluate(
             let r = robots
                 .iter()
                 .find(|r| r.0 == t.scene.file.robot)
-                .ok_or_else(|| Error::invalid(&t.source, "robot", "not loaded"))?;
+                .ok_or_else(|| Error::Internal {
+                    what: "evaluating",
+                    message: format!("{}: its robot was not loaded", t.source),
+                })?;
             let planner = r.1.planner(s)?;
             let mask = mask_for(&t.scene)?;
             let nseed = noise_seed(cfg.seed, &t.task, t.trial);

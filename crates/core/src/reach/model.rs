@@ -441,8 +441,10 @@ impl QgmmFile {
 
     /// Writes the model atomically.
     pub fn save(&self, path: &std::path::Path) -> Result<()> {
-        let text = serde_json::to_string_pretty(self)
-            .map_err(|e| Error::invalid(path.display().to_string(), "model", e.to_string()))?;
+        let text = serde_json::to_string_pretty(self).map_err(|e| Error::Internal {
+            what: "serialising a QGMM model",
+            message: e.to_string(),
+        })?;
         crate::io::write_atomic(path, text.as_bytes())
     }
 

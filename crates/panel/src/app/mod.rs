@@ -225,9 +225,7 @@ impl PanelApp {
     /// a pair; `physv2a replay` reproduces it.
     pub fn save_session(&mut self, dir: &std::path::Path) -> crate::Result<std::path::PathBuf> {
         let Some(t) = &self.trace else {
-            return Err(
-                physv2a_core::Error::invalid("panel", "session", "nothing has run yet").into(),
-            );
+            return Err(crate::Error::NothingToSave);
         };
         let mut session = physv2a_core::session::Session::new(
             &self.ws.scene,
