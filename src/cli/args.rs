@@ -37,7 +37,7 @@ pub(crate) fn parse_n(field: &str, s: &str, n: usize, what: &str) -> anyhow::Res
 }
 
 /// Parses `x,y,z,qx,qy,qz,qw`. A quaternion within 1e-3 of unit length is normalised (with a
-/// warning on stderr); beyond that it is rejected.
+/// warning on stderr beyond 1e-6); beyond that it is rejected.
 pub(crate) fn parse_pose(field: &str, s: &str) -> anyhow::Result<Pose> {
     let v = parse_n(field, s, 7, "x,y,z,qx,qy,qz,qw")?;
     let q = [v[3], v[4], v[5], v[6]];
@@ -48,7 +48,8 @@ pub(crate) fn parse_pose(field: &str, s: &str) -> anyhow::Result<Pose> {
             q[0], q[1], q[2], q[3]
         )));
     }
-    if (n - 1.0).abs() > 1e-12 {
+    // Seven printed digits (0.7071068) are a unit quaternion to 1e-7: normalised silently.
+    if (n - 1.0).abs() > 1e-6 {
         eprintln!("warning: {field}: quaternion norm {n:.6} normalised to 1");
     }
     Ok(Pose::from_pos_quat([v[0], v[1], v[2]], q))

@@ -16,6 +16,12 @@ pub(crate) struct EvalArgs {
     /// Tasks of the synthetic benchmark (comma-separated).
     #[arg(long, value_delimiter = ',', default_value = "book,bowl,peg,tray")]
     tasks: Vec<String>,
+    /// The robot the synthetic tasks run on (shipped name or URDF path; placements scale with
+    /// its reach). Needs its QGMM model (`qgmm_model` in --settings) unless shipped.
+    #[arg(long, default_value = "rm75", conflicts_with = "scenes")]
+    robot: String,
+    #[command(flatten)]
+    tool: super::common::ToolArgs,
     /// Trials per task.
     #[arg(long, default_value_t = 20)]
     trials: usize,
@@ -119,7 +125,7 @@ pub(crate) fn run(a: &EvalArgs, search: &physv2a_core::robot::collision::MeshSea
                 }
             }
             (
-                eval::synthetic_trials(&a.tasks, a.trials, a.seed)?,
+                eval::synthetic_trials(&a.tasks, a.trials, a.seed, &a.tool.synth_robot(&a.robot)?)?,
                 a.tasks.clone(),
                 PathBuf::from("."),
             )

@@ -8,7 +8,6 @@ use serde_json::json;
 
 use super::common::bad;
 use physv2a_core::reach::{self, EmOptions, QgmmFile, TrainOptions};
-use physv2a_core::robot::{Robot, TipChoice};
 
 #[derive(Subcommand, Debug)]
 pub(crate) enum QgmmCmd {
@@ -17,7 +16,10 @@ pub(crate) enum QgmmCmd {
         /// Shipped robot name or URDF path.
         #[arg(long)]
         robot: String,
-        /// Table-filtered training poses.
+        #[command(flatten)]
+        tool: super::common::ToolArgs,
+        /// Table-filtered training poses (10 % more, at least 1,000, are drawn and held out
+        /// for the threshold τ).
         #[arg(long, default_value_t = 200_000)]
         samples: usize,
         /// Mixture components.
@@ -63,6 +65,7 @@ pub(crate) fn run(cmd: QgmmCmd) -> Result<()> {
     match cmd {
         QgmmCmd::Train {
             robot,
+            tool,
             samples,
             components,
             seed,
@@ -100,7 +103,7 @@ pub(crate) fn run(cmd: QgmmCmd) -> Result<()> {
             if !(0.0..=100.0).contains(&threshold_percentile) {
                 return Err(bad("--threshold-percentile: must be within 0..100"));
             }
-            let model = Robot::load(&robot, &TipChoice::Default)?;
+            let model = tool.model(&robot)?;
             let opts = TrainOptions {
                 samples,
                 held_out: (samples / 10).max(1000),

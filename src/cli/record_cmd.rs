@@ -43,6 +43,9 @@ pub(crate) fn emit(
     v: &ViewerArgs,
 ) -> Result<()> {
     let spec = Some(robot);
+    for w in robot.visual.iter().flat_map(|v| &v.warnings) {
+        eprintln!("warning: {w}");
+    }
     if let Some(p) = path {
         let t = std::time::Instant::now();
         physv2a_record::save_rrd(trace, spec, p, recording_id)?;

@@ -6,7 +6,7 @@ use serde_json::json;
 
 use super::args::{parse_n, parse_pose};
 use physv2a_core::robot::collision::{GeometryModel, MeshSearch};
-use physv2a_core::robot::{self, Data, IkOptions, Model, Robot, TipChoice};
+use physv2a_core::robot::{self, Data, IkOptions, Model, TipChoice};
 
 #[derive(Subcommand, Debug)]
 pub(crate) enum RobotCmd {
@@ -84,31 +84,30 @@ pub(crate) enum RobotCmd {
 pub(crate) struct RobotArg {
     /// Shipped robot name (rm75, panda) or URDF path.
     robot: String,
-    /// Use this link's own frame as the tip (no TCP offset).
-    #[arg(long)]
-    tip: Option<String>,
+    #[command(flatten)]
+    tool: super::common::ToolArgs,
     /// Drop the TCP offset of the default tip.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "tcp_offset")]
     no_tcp: bool,
 }
 
 impl RobotArg {
     fn tip(&self) -> TipChoice {
-        match (&self.tip, self.no_tcp) {
-            (Some(l), _) => TipChoice::Link(l.clone()),
-            (None, true) => TipChoice::DefaultNoTcp,
-            (None, false) => TipChoice::Default,
+        if self.no_tcp {
+            TipChoice::DefaultNoTcp
+        } else {
+            TipChoice::Default
         }
     }
 
     /// The kinematic chain (no geometry: FK and IK need no meshes).
     fn model(&self) -> Result<Model> {
-        Ok(Robot::load(&self.robot, &self.tip())?)
+        Ok(self.tool.spec(&self.robot)?.build(&self.tip())?)
     }
 
     /// The chain and its collision geometry, meshes found through `search`.
     fn with_geometry(&self, search: &MeshSearch) -> Result<(Model, GeometryModel)> {
-        let spec = Robot::resolve(&self.robot)?;
+        let spec = self.tool.spec(&self.robot)?;
         let model = spec.build(&self.tip())?;
         let geometry = spec.geometry(&model, search)?;
         Ok((model, geometry))

@@ -27,6 +27,12 @@ pub(crate) enum SceneCmd {
         /// Task id.
         #[arg(long)]
         task: String,
+        /// The robot the scene is for (shipped name or URDF path); the placements scale with
+        /// its sampled reach (the RM75's is 1).
+        #[arg(long, default_value = "rm75")]
+        robot: String,
+        #[command(flatten)]
+        tool: super::common::ToolArgs,
         /// Seed.
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -217,8 +223,15 @@ pub(crate) fn scene(cmd: SceneCmd) -> Result<()> {
             Ok(())
         }
         SceneCmd::Import(a) => import(&a),
-        SceneCmd::Synth { task, seed, out } => {
-            let f = synth::generate(&task, seed).ok_or_else(|| {
+        SceneCmd::Synth {
+            task,
+            robot,
+            tool,
+            seed,
+            out,
+        } => {
+            let r = tool.synth_robot(&robot)?;
+            let f = synth::generate_for(&task, seed, &r).ok_or_else(|| {
                 bad(format!(
                     "--task: \"{task}\" is not one of {}",
                     synth::TASKS.join(", ")

@@ -10,6 +10,14 @@ fn model(name: &str) -> Model {
     Robot::load(name, &TipChoice::Default).unwrap()
 }
 
+fn home(m: &Model) -> Vec<f64> {
+    let spec = Robot::resolve(&m.origin).unwrap();
+    let g = spec
+        .geometry(m, &robot::collision::MeshSearch::default())
+        .unwrap();
+    robot::auto_home(m, &g, 0.0)
+}
+
 fn sigma_min(m: &Model, q: &[f64]) -> f64 {
     let mut d = Data::new(m);
     robot::jacobian(m, &mut d, q);
@@ -20,7 +28,7 @@ fn sigma_min(m: &Model, q: &[f64]) -> f64 {
 fn auto_home_is_well_conditioned_and_inside_the_limits() {
     for name in ["rm75", "panda"] {
         let m = model(name);
-        let h = robot::auto_home(&m);
+        let h = &home(&m);
         let s = sigma_min(&m, h);
         assert!(s >= robot::AUTO_HOME_SIGMA, "{name}: sigma_min {s}");
         let margin = robot::joint_limit_margin(&m, h, 1e-9);
@@ -30,7 +38,28 @@ fn auto_home_is_well_conditioned_and_inside_the_limits() {
             assert!(sigma_min(&m, &m.mid_configuration()) < 1e-9);
         }
         // Deterministic: the same for a freshly built model.
-        assert_eq!(robot::auto_home(&model(name)), h);
+        assert_eq!(&home(&model(name)), h);
+        // Collision-free, and the TCP above the table.
+        let spec = Robot::resolve(name).unwrap();
+        let g = spec
+            .geometry(&m, &robot::collision::MeshSearch::default())
+            .unwrap();
+        let setup = robot::collision::CollisionSetup::new(
+            &m,
+            &g,
+            g.allowed_collisions().checked_links(),
+            0.0,
+            0.0,
+            0.0,
+        );
+        let d = robot::collision::all_distances(&m, &g, &setup, h);
+        assert!(
+            d.iter().all(|p| p.separation.distance >= 0.0),
+            "{name}: {:?}",
+            d.first()
+        );
+        let mut data = Data::new(&m);
+        assert!(robot::fk(&m, &mut data, h).pos.z > 0.0);
     }
 }
 
@@ -215,12 +244,6 @@ fn a_slowly_converging_valley_is_followed_to_its_reachable_end() {
     let mut data = Data::new(&m);
     let row = c.tcp.last().unwrap();
     let target = Pose::from_pos_quat([row[0], row[1], row[2]], [row[3], row[4], row[5], row[6]]);
-    let cold = robot::solve(
-        &m,
-        &mut data,
-        &target,
-        robot::auto_home(&m),
-        &IkOptions::default(),
-    );
+    let cold = robot::solve(&m, &mut data, &target, &home(&m), &IkOptions::default());
     assert!(cold.report.converged, "{:?}", cold.report);
 }

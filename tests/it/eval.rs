@@ -16,7 +16,13 @@ fn tmp(name: &str) -> std::path::PathBuf {
 
 fn results(threads: usize) -> Vec<eval::TrialResult> {
     let tasks = vec!["peg".to_owned(), "tray".to_owned()];
-    let trials = eval::synthetic_trials(&tasks, 2, 7).unwrap();
+    let trials = eval::synthetic_trials(
+        &tasks,
+        2,
+        7,
+        &physv2a_core::scene::synth::SynthRobot::rm75(),
+    )
+    .unwrap();
     let s = Settings::default();
     let cfg = EvalConfig {
         methods: &[Method::M0, Method::M2, Method::M3, Method::NoSmask],
@@ -227,7 +233,13 @@ fn run_m3_exports_the_refined_joint_trajectory() {
 #[test]
 fn the_execution_model_fails_where_it_should() {
     let tasks = vec!["tray".to_owned()];
-    let mut trials = eval::synthetic_trials(&tasks, 1, 11).unwrap();
+    let mut trials = eval::synthetic_trials(
+        &tasks,
+        1,
+        11,
+        &physv2a_core::scene::synth::SynthRobot::rm75(),
+    )
+    .unwrap();
     let s = Settings::default();
     let scene = trials.remove(0).scene;
     let t = crate::planning::plan_mask(&scene, &s, Method::M2, None);

@@ -113,18 +113,35 @@ fn demo_recording_holds_every_item_of_the_trace() {
     has("/diagnosis", "TextDocument");
     assert_eq!(has("/selected/series/sigma_min", "Scalars"), n + 1);
     for j in &t.robot.joint_names {
-        assert_eq!(has(&format!("/transforms/{j}"), "Transform3D"), n);
         assert_eq!(
             has(&format!("/selected/series/joints/{j}"), "Scalars"),
             n + 1
         );
     }
-    // The robot geometry came through the URDF importer.
-    assert!(
-        stats.keys().any(|k| k.starts_with("/world/robot/")),
-        "{:?}",
-        stats.keys().collect::<Vec<_>>()
-    );
+    // Every link of the model (on and off the chain) is placed per frame, and the shipped
+    // robot's primitive visuals hang under their links.
+    let robot = ctx.robot();
+    for l in &robot.model.links {
+        assert_eq!(
+            has(&format!("/world/robot/links/{}", l.name), "Transform3D"),
+            n
+        );
+    }
+    let visual = robot.visual.unwrap();
+    assert!(!visual.bodies.is_empty());
+    for (k, b) in visual.bodies.iter().enumerate() {
+        let p = format!("/world/robot/links/{}/visual_{k}", b.link);
+        let e = stats
+            .get(p.as_str())
+            .unwrap_or_else(|| panic!("missing {p}"));
+        assert!(
+            e.archetypes
+                .iter()
+                .any(|a| a.ends_with("3D") && a != "Transform3D"),
+            "{p}: {:?}",
+            e.archetypes
+        );
+    }
     for k in t.timings_ms.keys() {
         has(&format!("/gate/timings/{k}"), "Scalars");
     }

@@ -34,6 +34,24 @@ pub fn map_y(kappa: f64) -> f64 {
     log_kappa(kappa).min(MAP_KAPPA_CEIL.log10())
 }
 
+/// Every link's frame (base frame, [`crate::robot::Model::links`] order) at every waypoint of
+/// `joints`, for drawing the robot; `None` when a waypoint's length is not the chain's.
+pub fn link_frames(
+    model: &crate::robot::Model,
+    joints: &[Vec<f64>],
+) -> Option<Vec<Vec<crate::math::Pose>>> {
+    if joints.iter().any(|q| q.len() != model.dof()) {
+        return None;
+    }
+    let mut data = crate::robot::Data::new(model);
+    Some(
+        joints
+            .iter()
+            .map(|q| crate::robot::fk_all_links(model, &mut data, q))
+            .collect(),
+    )
+}
+
 /// A stage value or threshold as the CLI, the recorder and the panel print it: four decimals,
 /// or three significant decimals in scientific notation below 1e-3 and from 1e4 on (κ near a
 /// singularity, σ close to 0); `inf` and `NaN` as such.

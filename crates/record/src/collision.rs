@@ -24,10 +24,22 @@ fn quat_of(p: &Pose) -> Quaternion {
     Quaternion::from_xyzw(quat::canonical_w_positive(quat::from_rotation(&p.rot)).map(|v| v as f32))
 }
 
+/// Logs the body's shape (static, in its own frame) at `path`, unlabelled and filled (the
+/// robot's drawing where a link has no visual).
+pub(crate) fn log_body_shape(
+    rec: &RecordingStream,
+    path: &rerun::EntityPath,
+    b: &Body,
+    label: &str,
+    color: Color,
+) -> rerun::RecordingStreamResult<()> {
+    log_shape(rec, path.clone(), b, label, color, false)
+}
+
 /// Logs the body's shape (static, in its own frame) at `path`.
 fn log_shape(
     rec: &RecordingStream,
-    path: &str,
+    path: impl Into<rerun::EntityPath>,
     b: &Body,
     label: &str,
     color: Color,
@@ -123,7 +135,7 @@ fn log_selected(
         let path = format!("world/collision/robot/{}", label.replace(['[', ']'], "_"));
         log_shape(
             rec,
-            &path,
+            path.as_str(),
             b,
             &format!("{label} ({})", b.geometry.kind()),
             color,
@@ -190,7 +202,7 @@ fn log_rejected(
                     continue;
                 };
                 let path = format!("{base}/{side}");
-                log_shape(rec, &path, &geometry.bodies[i], name, red, false)?;
+                log_shape(rec, path.as_str(), &geometry.bodies[i], name, red, false)?;
                 rec.log(path.as_str(), &pose_transform(&row_pose(pose)))?;
             }
             let label = format!(

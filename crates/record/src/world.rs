@@ -9,6 +9,7 @@ use rerun::{
 use physv2a_core::math::{Pose, quat};
 use physv2a_core::plan::{StageId, Trace};
 use physv2a_core::robot::RobotView;
+use physv2a_core::robot::visual::VisualShape;
 
 /// Colour of a verdict: green for passed, one colour per rejecting stage.
 pub(crate) fn verdict_color(stage: Option<StageId>) -> Color {
@@ -25,6 +26,13 @@ pub(crate) fn verdict_color(stage: Option<StageId>) -> Color {
         Some(StageId::Collision) => Color::from_rgb(200, 30, 110),
         Some(StageId::JointSpeed) => Color::from_rgb(70, 110, 230),
     }
+}
+
+fn pose_transform(p: &Pose) -> Transform3D {
+    Transform3D::from_translation_rotation(
+        p3(p.pos.as_slice()),
+        Quaternion::from_xyzw(p.quaternion_xyzw().map(|v| v as f32)),
+    )
 }
 
 fn p3(r: &[f64]) -> [f32; 3] {
@@ -244,21 +252,104 @@ pub(crate) fn ellipsoid_columns(
     )
 }
 
-/// The robot: the URDF via Rerun's importer (static), then one `Transform3D` per chain joint and
-/// frame on `/transforms` (parent link → child link, the named-frame scheme of the importer).
+/// `world/robot/links/<link>` (link names are escaped as entity path parts).
+fn link_path(link: &str) -> rerun::EntityPath {
+    rerun::EntityPath::new(vec![
+        "world".into(),
+        "robot".into(),
+        "links".into(),
+        rerun::EntityPathPart::new(link),
+    ])
+}
+
+fn child(path: &rerun::EntityPath, name: String) -> rerun::EntityPath {
+    path.join(&rerun::EntityPath::new(vec![rerun::EntityPathPart::new(
+        name,
+    )]))
+}
+
+/// Default colour of a visual without a material.
+const VISUAL_GREY: [f32; 4] = [0.78, 0.78, 0.80, 1.0];
+
+fn rgba(c: [f32; 4]) -> Color {
+    Color::from_unmultiplied_rgba(
+        (c[0] * 255.0).round() as u8,
+        (c[1] * 255.0).round() as u8,
+        (c[2] * 255.0).round() as u8,
+        (c[3] * 255.0).round() as u8,
+    )
+}
+
+/// One visual element's shape (static, in the visual's frame) at `path`.
+fn log_visual(
+    rec: &RecordingStream,
+    path: &rerun::EntityPath,
+    shape: &VisualShape,
+    color: Color,
+) -> rerun::RecordingStreamResult<()> {
+    match shape {
+        VisualShape::Box { size } => rec.log_static(
+            path.clone(),
+            &Boxes3D::from_sizes([p3(size)])
+                .with_colors([color])
+                .with_fill_mode(rerun::FillMode::Solid),
+        ),
+        VisualShape::Cylinder { radius, length } => rec.log_static(
+            path.clone(),
+            &rerun::Cylinders3D::from_lengths_and_radii([*length as f32], [*radius as f32])
+                .with_colors([color])
+                .with_fill_mode(rerun::FillMode::Solid),
+        ),
+        VisualShape::Sphere { radius } => rec.log_static(
+            path.clone(),
+            &Ellipsoids3D::from_radii([*radius as f32])
+                .with_colors([color])
+                .with_fill_mode(rerun::FillMode::Solid),
+        ),
+        VisualShape::Capsule { radius, length } => rec.log_static(
+            path.clone(),
+            &rerun::Capsules3D::from_lengths_and_radii([*length as f32], [*radius as f32])
+                .with_translations([[0.0, 0.0, -0.5 * *length as f32]])
+                .with_colors([color])
+                .with_fill_mode(rerun::FillMode::Solid),
+        ),
+        VisualShape::Mesh(m) => {
+            let mut mesh = rerun::Mesh3D::new(m.vertices.iter().copied())
+                .with_triangle_indices(m.triangles.iter().copied());
+            if !m.normals.is_empty() {
+                mesh = mesh.with_vertex_normals(m.normals.iter().copied());
+            }
+            mesh = if m.colors.is_empty() {
+                mesh.with_albedo_factor(color.0)
+            } else {
+                mesh.with_vertex_colors(m.colors.iter().map(|c| rgba(*c)))
+            };
+            rec.log_static(path.clone(), &mesh)
+        }
+        VisualShape::Missing { .. } => Ok(()),
+    }
+}
+
+/// The robot: every link (on and off the chain) as `world/robot/links/<link>`, placed per frame
+/// along the executed joints, with its visual geometry (meshes and primitives, in their
+/// colours) as static children `visual_<k>`. A link whose visual mesh is missing, and every link
+/// of a robot with no visuals at all, shows its collision bodies instead.
 fn log_robot(
     rec: &RecordingStream,
     t: &Trace,
     robot: RobotView<'_>,
     joints: &[Vec<f64>],
 ) -> rerun::RecordingStreamResult<()> {
-    let (spec, model) = (robot.spec, robot.model);
-    if let Some(q) = joints.iter().find(|q| q.len() != model.dof()) {
+    let model = robot.model;
+    let Some(frames) = physv2a_core::view::link_frames(model, joints) else {
+        let q = joints
+            .iter()
+            .find(|q| q.len() != model.dof())
+            .map_or(0, Vec::len);
         rec.log_static(
             "world/robot/error",
             &rerun::TextLog::new(format!(
-                "robot not drawn: the trajectory has {} joints, the chain {} → {} has {}",
-                q.len(),
+                "robot not drawn: the trajectory has {q} joints, the chain {} → {} has {}",
                 model.root_link,
                 model.tip_link,
                 model.dof()
@@ -266,68 +357,61 @@ fn log_robot(
             .with_level(rerun::TextLogLevel::WARN),
         )?;
         return Ok(());
-    }
-    let file_name = if spec.default_tip.is_some() {
-        format!("{}.urdf", spec.origin)
-    } else {
-        spec.origin.clone()
     };
-    let imported = if spec.default_tip.is_some() {
-        rec.log_file_from_contents(
-            &file_name,
-            std::borrow::Cow::Borrowed(spec.urdf.as_bytes()),
-            Some("world/robot".into()),
-            true,
-        )
-    } else {
-        rec.log_file_from_path(&file_name, Some("world/robot".into()), true)
-    };
-    if let Err(e) = imported {
-        rec.log_static(
-            "world/robot/error",
-            &rerun::TextLog::new(format!("robot geometry not shown: {e}"))
-                .with_level(rerun::TextLogLevel::WARN),
-        )?;
-    }
-    // Place the robot's root link at the world origin (the base frame).
-    rec.log_static(
-        "world/robot_base",
-        &Transform3D::IDENTITY
-            .with_parent_frame("tf#/world")
-            .with_child_frame(model.root_link.clone()),
-    )?;
-    for (j, joint) in model.joints.iter().enumerate() {
-        let n = joints.len();
-        let mut trans = Vec::with_capacity(n);
-        let mut rots = Vec::with_capacity(n);
-        for q in joints {
-            let axis = physv2a_core::math::Vec3::from(joint.axis);
-            let motion = match joint.kind {
-                physv2a_core::robot::JointKind::Prismatic => Pose::from_translation(axis * q[j]),
-                _ => Pose::new(
-                    physv2a_core::math::so3::exp(&(axis * q[j])),
-                    physv2a_core::math::Vec3::zeros(),
-                ),
-            };
-            let m = joint.origin.mul(&motion);
-            trans.push(p3(m.pos.as_slice()));
-            rots.push(Quaternion::from_xyzw(
-                quat::canonical_w_positive(quat::from_rotation(&m.rot)).map(|v| v as f32),
-            ));
-        }
+    let n = frames.len();
+    let times = [
+        TimeColumn::new_sequence("frame", 0..n as i64),
+        TimeColumn::new_duration_secs("time_s", t.times.iter().copied().take(n)),
+    ];
+    for (i, link) in model.links.iter().enumerate() {
+        let trans: Vec<[f32; 3]> = frames.iter().map(|f| p3(f[i].pos.as_slice())).collect();
+        let rots: Vec<Quaternion> = frames
+            .iter()
+            .map(|f| {
+                Quaternion::from_xyzw(
+                    quat::canonical_w_positive(quat::from_rotation(&f[i].rot)).map(|v| v as f32),
+                )
+            })
+            .collect();
         rec.send_columns(
-            format!("transforms/{}", joint.name),
-            [
-                TimeColumn::new_sequence("frame", 0..n as i64),
-                TimeColumn::new_duration_secs("time_s", t.times.iter().copied().take(n)),
-            ],
+            link_path(&link.name),
+            times.clone(),
             Transform3D::update_fields()
                 .with_many_translation(trans)
                 .with_many_quaternion(rots)
-                .with_many_parent_frame(vec![joint.parent_link.clone(); n])
-                .with_many_child_frame(vec![joint.child_link.clone(); n])
                 .columns_of_unit_batches()?,
         )?;
+    }
+    let visual = robot.visual.filter(|v| !v.bodies.is_empty());
+    if let Some(v) = robot.visual
+        && !v.warnings.is_empty()
+    {
+        rec.log_static(
+            "world/robot/warnings",
+            &rerun::TextLog::new(v.warnings.join("\n")).with_level(rerun::TextLogLevel::WARN),
+        )?;
+    }
+    let mut fallback: Vec<bool> = vec![visual.is_none(); model.links.len()];
+    if let Some(v) = visual {
+        for (k, b) in v.bodies.iter().enumerate() {
+            if matches!(b.shape, VisualShape::Missing { .. }) {
+                fallback[b.link_index] = true;
+                continue;
+            }
+            let path = child(&link_path(&b.link), format!("visual_{k}"));
+            rec.log_static(path.clone(), &pose_transform(&b.origin))?;
+            log_visual(rec, &path, &b.shape, rgba(b.color.unwrap_or(VISUAL_GREY)))?;
+        }
+    }
+    // Collision bodies where no visual can be drawn.
+    let labels = robot.geometry.labels();
+    for (k, (b, label)) in robot.geometry.bodies.iter().zip(&labels).enumerate() {
+        if !fallback.get(b.link_index).copied().unwrap_or(false) {
+            continue;
+        }
+        let path = child(&link_path(&b.link), format!("collision_{k}"));
+        rec.log_static(path.clone(), &pose_transform(&b.origin))?;
+        super::collision::log_body_shape(rec, &path, b, label, rgba(VISUAL_GREY))?;
     }
     Ok(())
 }

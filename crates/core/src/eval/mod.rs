@@ -37,12 +37,17 @@ pub struct TrialScene {
 }
 
 /// The synthetic trials: `trials` seeded scenes per task (scene seed `seed + trial`).
-pub fn synthetic_trials(tasks: &[String], trials: usize, seed: u64) -> Result<Vec<TrialScene>> {
+pub fn synthetic_trials(
+    tasks: &[String],
+    trials: usize,
+    seed: u64,
+    robot: &crate::scene::synth::SynthRobot,
+) -> Result<Vec<TrialScene>> {
     let mut out = Vec::with_capacity(tasks.len() * trials);
     for task in tasks {
         for trial in 0..trials {
             let s = seed.wrapping_add(trial as u64);
-            let file = crate::scene::synth::generate(task, s).ok_or_else(|| {
+            let file = crate::scene::synth::generate_for(task, s, robot).ok_or_else(|| {
                 Error::invalid(
                     "--tasks",
                     task,
@@ -60,6 +65,25 @@ pub fn synthetic_trials(tasks: &[String], trials: usize, seed: u64) -> Result<Ve
         }
     }
     Ok(out)
+}
+
+/// The synthetic tasks' placement scale for `model`: its maximum TCP reach from the shoulder
+/// divided by the shipped RM75's, both sampled the same way (the default settings'
+/// `workspace.reach_samples` configurations, seed 0), so the scale is a property of the robot
+/// and not of a run's settings. 1 for the RM75 itself.
+pub fn placement_scale(model: &crate::robot::Model) -> Result<f64> {
+    let samples = Settings::default().workspace.reach_samples;
+    let reach = |m: &crate::robot::Model| plan::Shell::sample(m, samples, 0).max_reach;
+    let rm75 = crate::robot::Robot::load("rm75", &crate::robot::TipChoice::Default)?;
+    let (r, r0) = (reach(model), reach(&rm75));
+    if !(r.is_finite() && r > 0.0) {
+        return Err(Error::invalid(
+            &model.origin,
+            "reach",
+            format!("the sampled reach {r} m is not positive: the tip does not move"),
+        ));
+    }
+    Ok(r / r0)
 }
 
 /// One method on one trial.

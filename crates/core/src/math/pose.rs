@@ -125,6 +125,17 @@ impl Pose {
     pub fn quaternion_xyzw(&self) -> [f64; 4] {
         super::quat::canonical_w_positive(super::quat::from_rotation(&self.rot))
     }
+
+    /// The pose as a row `[x, y, z, qx, qy, qz, qw]` with `w ≥ 0` (the files' pose rows).
+    pub fn to_row(&self) -> [f64; 7] {
+        let q = self.quaternion_xyzw();
+        [self.pos.x, self.pos.y, self.pos.z, q[0], q[1], q[2], q[3]]
+    }
+
+    /// A row `[x, y, z, qx, qy, qz, qw]` as a pose (the inverse of [`Self::to_row`]).
+    pub fn from_row(r: &[f64; 7]) -> Self {
+        Self::from_pos_quat([r[0], r[1], r[2]], [r[3], r[4], r[5], r[6]])
+    }
 }
 
 #[cfg(test)]

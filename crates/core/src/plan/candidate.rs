@@ -235,11 +235,10 @@ pub struct Ellipsoid {
 
 /// A row `[x, y, z, qx, qy, qz, qw]` as a pose (the inverse of [`pose_row`]).
 pub fn row_pose(r: &[f64; 7]) -> crate::math::Pose {
-    crate::math::Pose::from_pos_quat([r[0], r[1], r[2]], [r[3], r[4], r[5], r[6]])
+    crate::math::Pose::from_row(r)
 }
 
 /// Pose as a row `[x, y, z, qx, qy, qz, qw]` with `w ≥ 0`.
 pub fn pose_row(p: &crate::math::Pose) -> [f64; 7] {
-    let q = p.quaternion_xyzw();
-    [p.pos.x, p.pos.y, p.pos.z, q[0], q[1], q[2], q[3]]
+    p.to_row()
 }

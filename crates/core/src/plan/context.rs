@@ -38,24 +38,38 @@ pub struct PlanContext {
     pub shell: Shell,
     /// The home the context's settings name, resolved against the model.
     pub home: Vec<f64>,
-    /// Which home `home` is (a run with another `ik.home` resolves its own).
-    home_of: Home,
+    /// Which home `home` is, and the table height it was resolved over (a run with another
+    /// `ik.home` or `table_z` resolves its own).
+    home_of: (Home, f64),
+    /// Where the robot's meshes are found (the visuals are read with it on first use).
+    search: MeshSearch,
+    /// The visual geometry, read on the first [`Self::robot`] (drawing only: planning never
+    /// reads meshes it does not collide with).
+    visual: std::sync::OnceLock<crate::robot::visual::VisualModel>,
 }
 
 impl PlanContext {
-    /// The context of `model` (built from `spec`, with `geometry`) under `settings`: loads the
-    /// QGMM model (`settings.qgmm_model`, or the shipped one), resolves the home and samples the
-    /// shell. Errors name `settings_src`.
+    /// The context of `model` (built from `spec`, with `geometry`) under `settings`, for scenes
+    /// whose table is at `table_z` (`settings.table_z` overrides it): loads the QGMM model
+    /// (`settings.qgmm_model`, or the shipped one), resolves the home and samples the shell.
+    /// Errors name `settings_src`.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         spec: RobotSpec,
         model: Model,
         geometry: GeometryModel,
+        table_z: f64,
         settings: &Settings,
         settings_src: &str,
+        search: &MeshSearch,
     ) -> Result<Self> {
         // An explicit home is checked against the robot here, and an automatic one computed
         // once, outside the gate's time, like the shell.
-        let home = settings.ik.home.resolve(&model, settings_src)?;
+        let table_z = settings.table_z.unwrap_or(table_z);
+        let home = settings
+            .ik
+            .home
+            .resolve(&model, &geometry, table_z, settings_src)?;
         let (qgmm, gmm) = super::load_qgmm_named(&model, settings, settings_src)?;
         let shell = Shell::sample(&model, settings.workspace.reach_samples, settings.seed);
         Ok(Self {
@@ -66,7 +80,9 @@ impl PlanContext {
             gmm,
             shell,
             home,
-            home_of: settings.ik.home.clone(),
+            home_of: (settings.ik.home.clone(), table_z),
+            search: search.clone(),
+            visual: std::sync::OnceLock::new(),
         })
     }
 
@@ -81,15 +97,32 @@ impl PlanContext {
         search: &MeshSearch,
     ) -> Result<Self> {
         let (spec, model, geometry) = scene.robot(base_dir, scene_src, search)?;
-        Self::new(spec, model, geometry, settings, settings_src)
+        Self::new(
+            spec,
+            model,
+            geometry,
+            scene.file.table_z,
+            settings,
+            settings_src,
+            search,
+        )
     }
 
-    /// The robot, borrowed (for the recorder).
+    /// The robot, borrowed, with its visual geometry (for the recorder; the visuals are read
+    /// on the first call).
     pub fn robot(&self) -> RobotView<'_> {
+        let visual = self.visual.get_or_init(|| {
+            crate::robot::visual::VisualModel::from_urdf_str(
+                &self.spec.urdf,
+                &self.model,
+                &self.search,
+            )
+        });
         RobotView {
             spec: &self.spec,
             model: &self.model,
             geometry: &self.geometry,
+            visual: Some(visual),
         }
     }
 
@@ -98,10 +131,14 @@ impl PlanContext {
     /// workspace shell stay the context's (built from its `qgmm_model`, `seed` and
     /// `workspace.reach_samples`): build a new context to change those.
     pub fn planner<'a>(&'a self, settings: &'a Settings) -> Result<Planner<'a>> {
-        let home = if settings.ik.home == self.home_of {
+        let table_z = settings.table_z.unwrap_or(self.home_of.1);
+        let home = if settings.ik.home == self.home_of.0 && table_z == self.home_of.1 {
             self.home.clone()
         } else {
-            settings.ik.home.resolve(&self.model, "settings")?
+            settings
+                .ik
+                .home
+                .resolve(&self.model, &self.geometry, table_z, "settings")?
         };
         Ok(Planner {
             model: &self.model,

@@ -4,6 +4,12 @@
 //! grasps in the object frame. Each alternative that can be tested on the scene alone is
 //! re-run through the early stages (workspace, QGMM, start IK); poses in a camera frame need a
 //! camera-to-base transform the scene lacks, so that one is only reported as a suspicion.
+//!
+//! It also runs whenever nothing survives, whatever the stage, and then checks the tool frame:
+//! whether the tool's collision bodies extend along the TCP's −z (grasps approach along +z, so
+//! the hand must lie behind the TCP; a tip whose tool points along +x needs a rotated
+//! `--tcp-offset`), and whether most candidates that reach `collision` fail it with a tool
+//! body (a TCP at the flange, short of the fingertips).
 
 use super::gate::{GateContext, qgmm_stage, workspace_stage};
 use super::trace::{CandidateTrace, Diagnosis, DiagnosisFinding, StageId};
@@ -77,8 +83,16 @@ pub(crate) fn diagnose(
         .iter()
         .filter(|c| c.verdict.stage().is_some_and(|s| EARLY.contains(&s)))
         .count();
-    if (early_fail as f64) < TRIGGER_FRACTION * cands.len() as f64 {
+    let none_pass = cands.iter().all(|c| !c.verdict.passed());
+    let early = (early_fail as f64) >= TRIGGER_FRACTION * cands.len() as f64;
+    if !early && !none_pass {
         return None;
+    }
+    if !early {
+        // Only the late stages fail: the convention tests measure the early ones and say
+        // nothing here; the tool frame is what to check.
+        let findings = tool_findings(ctx, cands);
+        return Some(late_diagnosis(cands, findings));
     }
     let mut data = Data::new(ctx.model);
     let grasps: Vec<Pose> = scene.grasps.iter().map(|g| g.pose).collect();
@@ -179,6 +193,7 @@ pub(crate) fn diagnose(
             would_fix: false,
         });
     }
+    findings.extend(tool_findings(ctx, cands));
     let fixes: Vec<&DiagnosisFinding> = findings.iter().filter(|f| f.would_fix).collect();
     let summary = if let Some(best) = fixes.first() {
         format!(
@@ -208,4 +223,142 @@ pub(crate) fn diagnose(
         findings,
         summary,
     })
+}
+
+/// The diagnosis of a scene where no candidate survives but most pass the early stages: where
+/// they fail, and the tool-frame findings.
+fn late_diagnosis(cands: &[CandidateTrace], findings: Vec<DiagnosisFinding>) -> Diagnosis {
+    let mut at: std::collections::BTreeMap<&str, usize> = std::collections::BTreeMap::new();
+    for c in cands {
+        if let Some(s) = c.verdict.stage() {
+            *at.entry(s.as_str()).or_default() += 1;
+        }
+    }
+    let (stage, k) = at
+        .iter()
+        .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)))
+        .map_or(("-", 0), |(s, k)| (*s, *k));
+    let summary = format!(
+        "no candidate survives; {k} of {} fail at {stage}.{}",
+        cands.len(),
+        findings
+            .first()
+            .map_or(String::new(), |f| format!(" Likely: {}.", f.description))
+    );
+    let passing_as_given = cands
+        .iter()
+        .filter(|c| !c.verdict.stage().is_some_and(|s| EARLY.contains(&s)))
+        .count();
+    Diagnosis {
+        trigger: format!("no candidate of {} survives", cands.len()),
+        passing_as_given,
+        findings,
+        summary,
+    }
+}
+
+/// The tool-frame checks (see the module documentation), as suspicions (not re-run).
+fn tool_findings(ctx: &GateContext<'_>, cands: &[CandidateTrace]) -> Vec<DiagnosisFinding> {
+    let mut out = Vec::new();
+    let Some(cc) = &ctx.collision else {
+        return out;
+    };
+    let g = &cc.geometry;
+    let tool: Vec<usize> = (0..g.bodies.len()).filter(|&i| g.bodies[i].tool).collect();
+    if tool.is_empty() {
+        return out;
+    }
+    // Where the tool's bodies lie in the TCP frame, at the home configuration.
+    let mut data = Data::new(ctx.model);
+    let mut gdata = crate::robot::collision::GeometryData::new(g);
+    crate::robot::collision::place(ctx.model, g, &mut data, &mut gdata, &ctx.home);
+    // Each body's bounding-sphere centre (the middle of its geometry), weighted by its volume.
+    let inv = data.tcp.inverse();
+    let at = |i: usize| inv.transform_point(&gdata.centers[i]);
+    let w = |i: usize| g.bodies[i].bound_radius.powi(3);
+    let total: f64 = tool.iter().map(|&i| w(i)).sum();
+    let centre = tool
+        .iter()
+        .map(|&i| at(i) * w(i))
+        .fold(Vec3::zeros(), |a, p| a + p)
+        / total.max(f64::MIN_POSITIVE);
+    let n = centre.norm();
+    let k = centre.iamax();
+    if n > 0.01 && -centre.z < 0.7 * n && k != 2 {
+        let axis = ["x", "y", "z"][k];
+        let positive = centre[k] > 0.0;
+        let sign = if positive { "+" } else { "-" };
+        // The fingertips: as far along the tool's axis as its bodies reach.
+        let reach = tool
+            .iter()
+            .map(|&i| at(i)[k].abs() + g.bodies[i].bound_radius)
+            .fold(0.0, f64::max);
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        // The rotation taking the TCP's +z onto the tool's axis.
+        let q = match (k, positive) {
+            (0, true) => [0.0, h, 0.0, h],
+            (0, false) => [0.0, -h, 0.0, h],
+            (_, true) => [-h, 0.0, 0.0, h],
+            (_, false) => [h, 0.0, 0.0, h],
+        };
+        let mut p = [0.0; 3];
+        p[k] = if positive { reach } else { -reach };
+        out.push(DiagnosisFinding {
+            id: "tool_axis".into(),
+            description: format!(
+                "the tool extends along {sign}{axis} of the TCP frame ({:.0} mm), but grasps approach along the TCP's +z with the hand behind it: the tip's approach axis is {sign}{axis}; give the TCP offset a rotation onto it, e.g. --tcp-offset {:.3},{:.3},{:.3},{:.4},{:.4},{:.4},{:.4} (the fingertips' end; check the depth), or the scene's robot.tcp_offset",
+                n * 1e3,
+                p[0],
+                p[1],
+                p[2],
+                q[0],
+                q[1],
+                q[2],
+                q[3]
+            ),
+            passing_early_stages: None,
+            would_fix: false,
+        });
+    }
+    // Candidates failing `collision` with a tool body.
+    let labels = g.labels();
+    let reached = cands
+        .iter()
+        .filter(|c| {
+            c.collision
+                .as_ref()
+                .and_then(|x| x.worst.as_ref())
+                .is_some()
+        })
+        .count();
+    let by_tool = cands
+        .iter()
+        .filter(|c| c.verdict.stage() == Some(StageId::Collision))
+        .filter_map(|c| c.collision.as_ref()?.worst.as_ref())
+        .filter(|w| {
+            [&w.a, &w.b].iter().any(|n| {
+                labels
+                    .iter()
+                    .position(|l| l == *n)
+                    .is_some_and(|i| g.bodies[i].tool)
+            })
+        })
+        .count();
+    if reached > 0 && 2 * by_tool > reached {
+        // How far the tool extends past the TCP along +z: where the fingertips would be.
+        let reach = tool
+            .iter()
+            .map(|&i| at(i).z + g.bodies[i].bound_radius)
+            .fold(f64::NEG_INFINITY, f64::max);
+        out.push(DiagnosisFinding {
+            id: "tool_collision".into(),
+            description: format!(
+                "{by_tool} of the {reached} candidates checked for collision fail it with a tool body: the TCP is likely short of the fingertips (at the flange); give --tcp-offset the fingertip centre (the tool's bodies reach {:.0} mm along +z of the TCP)",
+                reach.max(0.0) * 1e3
+            ),
+            passing_early_stages: None,
+            would_fix: false,
+        });
+    }
+    out
 }

@@ -12,8 +12,9 @@ pub use crate::smask::settings::{ProviderChoice, SmaskSettings, VlmSettings};
 /// as they were recorded), or an array with one value per joint.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub enum Home {
-    /// [`crate::robot::auto_home`]: the most dexterous of a seeded set of configurations near
-    /// the middle of the limits (never a singular configuration).
+    /// [`crate::robot::auto_home`]: of a seeded set of configurations near the middle of the
+    /// limits, the one nearest the middle that is collision-free, above the table and well
+    /// conditioned.
     #[default]
     Auto,
     /// The middle of the joint limits (for the RM75, q = 0: the arm straight up, singular).
@@ -72,11 +73,18 @@ impl<'de> Deserialize<'de> for Home {
 }
 
 impl Home {
-    /// The seed configuration for `model`, or an error naming `ik.home` when an explicit
-    /// value has the wrong length, is not finite or lies outside the limits.
-    pub fn resolve(&self, model: &crate::robot::Model, src: &str) -> crate::Result<Vec<f64>> {
+    /// The seed configuration for `model` (with `geometry`, over a table at `table_z`: the
+    /// automatic home avoids both), or an error naming `ik.home` when an explicit value has the
+    /// wrong length, is not finite or lies outside the limits.
+    pub fn resolve(
+        &self,
+        model: &crate::robot::Model,
+        geometry: &crate::robot::collision::GeometryModel,
+        table_z: f64,
+        src: &str,
+    ) -> crate::Result<Vec<f64>> {
         match self {
-            Self::Auto => Ok(crate::robot::auto_home(model).to_vec()),
+            Self::Auto => Ok(crate::robot::auto_home(model, geometry, table_z)),
             Self::Middle => Ok(model.mid_configuration()),
             Self::Joints(h) => {
                 if h.len() != model.dof() {

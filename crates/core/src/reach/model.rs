@@ -392,6 +392,11 @@ pub struct QgmmMeta {
     pub canonicalisation: String,
     /// Wall-clock training time (s).
     pub train_seconds: f64,
+    /// The robot's content identity (chain, tip, TCP offset): a model is used for any robot
+    /// with the same identity, whatever its path. Files written before it was stored match by
+    /// robot name or canonical path, tip and offset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub identity: Option<crate::robot::RobotIdentity>,
 }
 
 /// The model file: `weights` (K), `means` (K × 7), `covariances` (K × 7 × 7), `threshold`,
@@ -555,14 +560,32 @@ impl QgmmFile {
         })
     }
 
-    /// Refuses a model trained for another robot, tip or TCP offset; the error names both.
+    /// Refuses a model trained for another robot, tip or TCP offset; the error names what
+    /// differs (with the stored identity: the joint, the tip or the offset).
     pub fn check_robot(&self, model: &crate::robot::Model, source: &str) -> Result<()> {
         let m = &self.meta;
+        if let Some(id) = &m.identity {
+            return match id.difference(&crate::robot::RobotIdentity::of(model)) {
+                None => Ok(()),
+                Some(d) => Err(Error::invalid(
+                    source,
+                    "meta.identity",
+                    format!(
+                        "model trained for robot {} tip {}, but the scene's robot {} differs: {d}",
+                        m.robot, m.tip, model.origin
+                    ),
+                )),
+            };
+        }
         let off = model.tcp_offset;
         let q = off.quaternion_xyzw();
         let same_offset = (0..3).all(|i| (m.tcp_offset_position[i] - off.pos[i]).abs() < 1e-9)
             && (0..4).all(|i| (m.tcp_offset_quaternion_xyzw[i] - q[i]).abs() < 1e-9);
-        if m.robot != model.origin || m.tip != model.tip_link || !same_offset {
+        // The same file by two paths (`a/../a/r.urdf`, relative and absolute) is the same robot.
+        let canonical = |p: &str| std::fs::canonicalize(p).ok();
+        let same_robot = m.robot == model.origin
+            || canonical(&m.robot).is_some_and(|a| Some(a) == canonical(&model.origin));
+        if !same_robot || m.tip != model.tip_link || !same_offset {
             return Err(Error::invalid(
                 source,
                 "meta",

@@ -97,6 +97,7 @@ pub fn train(
         held_out_percentiles: [percentile(&ll, 1.0), percentile(&ll, 5.0), percentile(&ll, 50.0)],
         canonicalisation: "sign-symmetric mixture: each trained component (w/2, mu, Sigma) is paired with its quaternion mirror (w/2, D mu, D Sigma D), D = diag(1,1,1,-1,-1,-1,-1), fitted by EM on the tied model, so p(q) = p(-q); samples carry random signs (seeded); scoring canonicalises to w >= 0, ties broken by the first non-zero of x, y, z".into(),
         train_seconds: start.elapsed().as_secs_f64(),
+        identity: Some(crate::robot::RobotIdentity::of(model)),
     };
     Ok((QgmmFile::from_gmm(&gmm, threshold, meta), gmm, samples))
 }

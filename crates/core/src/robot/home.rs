@@ -7,22 +7,29 @@
 //! - 4,096 samples, each bounded joint drawn uniformly within ±25 % of its range around the
 //!   middle (so every sample keeps a normalised limit margin ≥ 0.25, Eq. 10), continuous joints
 //!   within ±π/4 of 0, from ChaCha8 seeded with a constant;
-//! - samples whose TCP lies below the base plane (z < 0) are skipped (tabletop arms work above
-//!   it) unless every sample does;
-//! - among the samples whose σ_min of the scaled Jacobian `J_s` (Eq. 7, l0 = 0.13 m) is at least
-//!   [`AUTO_HOME_SIGMA`], the one nearest the middle (Euclidean distance of `(q − mid) / range`)
-//!   wins, the first on a tie; if no sample reaches it, the one of largest σ_min.
+//! - a sample is *admissible* when it is collision-free (its checked self pairs and every
+//!   moving body against the table plane `z ≥ table_z`, no margin; [`super::collision`]), its
+//!   TCP is above the table plane, and its σ_min of the scaled Jacobian `J_s` (Eq. 7,
+//!   l0 = 0.13 m) is at least [`AUTO_HOME_SIGMA`];
+//! - the admissible sample nearest the middle (Euclidean distance of `(q − mid) / range`) wins,
+//!   the first on a tie. When none is admissible, the rules give way in reverse order: the
+//!   samples that are collision-free and above the table, of largest σ_min; then those that are
+//!   collision-free; then any.
+//!
+//! An elbow-up home comes out of these rules on arms whose middle configuration folds the
+//! elbow under the table (UR5): no special case.
 //!
 //! Nearest the middle rather than most dexterous: the start IK's branch follows its seed, and a
 //! seed near the middle of the limits leads to the branches an operator expects (elbow up, wrist
 //! unflipped); the most dexterous samples sit at the corners of the box and lead the IK to
 //! branches that track worse (measured on the synthetic tasks: 3× more `full_ik` rejections).
 //!
-//! It depends on the model only, is the same on every machine and thread count, and is
-//! computed once per [`Model`] on first use.
+//! It depends on the model, its geometry and the table height only, is the same on every
+//! machine and thread count, and is computed once per planning context.
 
 use rand::SeedableRng as _;
 
+use super::collision::{CollisionSetup, FrameRule, GeometryData, GeometryModel, closest};
 use super::data::Data;
 use super::kinematics::jacobian;
 use super::metrics::{L0_DEFAULT, conditioning};
@@ -37,20 +44,31 @@ pub const AUTO_HOME_SPREAD: f64 = 0.25;
 pub const AUTO_HOME_SIGMA: f64 = 0.10;
 const AUTO_HOME_SEED: u64 = 0x4f4d_4548; // "HOME"
 
-/// The automatic home configuration of `model` (see the module documentation).
-pub fn auto_home(model: &Model) -> &[f64] {
-    model.auto_home.get_or_init(|| compute(model))
-}
-
-fn compute(model: &Model) -> Vec<f64> {
+/// The automatic home configuration of `model` with `geometry` over a table at `table_z` (see
+/// the module documentation).
+pub fn auto_home(model: &Model, geometry: &GeometryModel, table_z: f64) -> Vec<f64> {
     use rand::RngExt as _;
     let n = model.dof();
     let mid = model.mid_configuration();
     let mut data = Data::new(model);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(AUTO_HOME_SEED);
     let mut q = vec![0.0; n];
-    // Best so far: (conditioned enough, above the base plane, distance to mid, σ_min, q).
-    let mut best: Option<(bool, bool, f64, f64, Vec<f64>)> = None;
+    let setup = CollisionSetup::new(
+        model,
+        geometry,
+        geometry.allowed_collisions().checked_links(),
+        table_z,
+        0.0,
+        0.0,
+    );
+    let rule = FrameRule {
+        tool_table: 0.0,
+        object_table: None,
+    };
+    let mut gdata = GeometryData::new(geometry);
+    // Best so far: (collision-free, above the table, conditioned enough, distance to mid,
+    // σ_min, q).
+    let mut best: Option<(bool, bool, bool, f64, f64, Vec<f64>)> = None;
     for _ in 0..AUTO_HOME_SAMPLES {
         for ((qi, j), m) in q.iter_mut().zip(&model.joints).zip(&mid) {
             let half = if j.wraps() {
@@ -63,7 +81,10 @@ fn compute(model: &Model) -> Vec<f64> {
         }
         model.project_to_limits(&mut q);
         jacobian(model, &mut data, &q);
-        let above = data.tcp.pos.z >= 0.0;
+        let above = data.tcp.pos.z >= table_z;
+        super::collision::place_after_fk(geometry, &data, &mut gdata);
+        let free = closest(geometry, &setup, None, &rule, &data, &mut gdata)
+            .is_none_or(|c| c.clearance() >= 0.0);
         let s = conditioning(&data, L0_DEFAULT).sigma_min;
         if !s.is_finite() {
             continue;
@@ -85,11 +106,13 @@ fn compute(model: &Model) -> Vec<f64> {
         let ok = s >= AUTO_HOME_SIGMA;
         let better = match &best {
             None => true,
-            Some((b_ok, b_above, b_dist, b_s, _)) => {
-                if ok != *b_ok {
-                    ok
+            Some((b_free, b_above, b_ok, b_dist, b_s, _)) => {
+                if free != *b_free {
+                    free
                 } else if above != *b_above {
                     above
+                } else if ok != *b_ok {
+                    ok
                 } else if ok {
                     dist < *b_dist
                 } else {
@@ -98,8 +121,8 @@ fn compute(model: &Model) -> Vec<f64> {
             }
         };
         if better {
-            best = Some((ok, above, dist, s, q.clone()));
+            best = Some((free, above, ok, dist, s, q.clone()));
         }
     }
-    best.map_or(mid, |(_, _, _, _, q)| q)
+    best.map_or(mid, |(_, _, _, _, _, q)| q)
 }

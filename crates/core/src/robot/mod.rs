@@ -10,6 +10,7 @@ mod chain;
 pub mod collision;
 mod data;
 mod home;
+mod identity;
 pub mod ik;
 mod kinematics;
 mod metrics;
@@ -18,10 +19,12 @@ pub mod sequential;
 mod shipped;
 mod urdf;
 mod urdf_check;
+pub mod visual;
 
 pub use chain::{ChainLink, Inertial};
 pub use data::Data;
 pub use home::{AUTO_HOME_SAMPLES, AUTO_HOME_SIGMA, AUTO_HOME_SPREAD, auto_home};
+pub use identity::{JointIdentity, RobotIdentity};
 pub use ik::{IkOptions, IkReport, IkSolution, LIMIT_ZONE, solve, solve_into};
 pub use kinematics::{fk, fk_all_links, jacobian};
 pub use metrics::{

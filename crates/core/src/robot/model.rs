@@ -1,12 +1,12 @@
 //! The immutable serial-chain robot model.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::chain::ChainLink;
 use crate::math::{Mat3, Pose};
 
 /// Movable joint types the chain supports (fixed joints are folded into the transforms).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum JointKind {
     /// Bounded rotation.
@@ -130,9 +130,6 @@ pub struct Model {
     /// this is internal frame of the last joint → TCP (or tip).
     #[serde(skip)]
     pub(crate) last_to_tcp: Pose,
-    /// The well-conditioned home configuration ([`super::auto_home`]), computed on first use.
-    #[serde(skip)]
-    pub(crate) auto_home: std::sync::OnceLock<Vec<f64>>,
 }
 
 impl Model {

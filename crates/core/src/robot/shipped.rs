@@ -36,6 +36,8 @@ pub struct RobotView<'a> {
     pub model: &'a Model,
     /// The collision geometry of the chain's links.
     pub geometry: &'a GeometryModel,
+    /// The visual geometry of every link, when it was built.
+    pub visual: Option<&'a super::visual::VisualModel>,
 }
 
 /// Marker for the shipped-or-path resolution.
@@ -99,6 +101,24 @@ impl Robot {
 }
 
 impl RobotSpec {
+    /// This description with the tool chosen by one rule, the same for the CLI (`--tip`,
+    /// `--tcp-offset`) and scenes (`robot.tip`, `robot.tcp_offset`): the TCP offset is `tcp`
+    /// when given; otherwise the robot's documented default offset when the tip is its default
+    /// tip (or not given), and identity for any other tip. Build it with
+    /// [`TipChoice::Default`].
+    pub fn with_tool(mut self, tip: Option<&str>, tcp: Option<Pose>) -> Self {
+        let other_tip = tip.is_some_and(|t| self.default_tip.as_deref() != Some(t));
+        if let Some(t) = tip {
+            self.default_tip = Some(t.to_owned());
+        }
+        self.tcp_offset = match tcp {
+            Some(p) => p,
+            None if other_tip => Pose::IDENTITY,
+            None => self.tcp_offset,
+        };
+        self
+    }
+
     /// Builds the chain model for a tip choice.
     pub fn build(&self, tip: &TipChoice) -> Result<Model> {
         let opts = match tip {

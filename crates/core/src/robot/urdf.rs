@@ -453,6 +453,5 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, origin: &str, opts: &ModelOptions
         joints,
         links,
         last_to_tcp,
-        auto_home: std::sync::OnceLock::new(),
     })
 }

@@ -361,7 +361,7 @@ impl Scene {
     /// relative to `base_dir`), with the scene's tip and TCP offset when given.
     pub fn robot_spec(&self, base_dir: &std::path::Path, src: &str) -> Result<RobotSpec> {
         let r = &self.file.robot;
-        let mut spec: RobotSpec = match (&r.name, &r.urdf) {
+        let spec: RobotSpec = match (&r.name, &r.urdf) {
             (Some(n), None) => {
                 Robot::resolve(n).map_err(|e| err(src, "robot.name", e.to_string()))?
             }
@@ -378,13 +378,12 @@ impl Scene {
                 ));
             }
         };
-        if let Some(t) = &r.tip {
-            spec.default_tip = Some(t.clone());
-        }
-        if let Some(o) = &r.tcp_offset {
-            spec.tcp_offset = pose_from_file(o, src, "robot.tcp_offset", &mut Vec::new())?;
-        }
-        Ok(spec)
+        let tcp = r
+            .tcp_offset
+            .as_ref()
+            .map(|o| pose_from_file(o, src, "robot.tcp_offset", &mut Vec::new()))
+            .transpose()?;
+        Ok(spec.with_tool(r.tip.as_deref(), tcp))
     }
 
     /// The scene's robot model ([`Self::robot_spec`] with its default tip).

@@ -129,18 +129,52 @@ fn frame(z: Vec3, y: Vec3) -> Mat3 {
 }
 
 /// Generates a synthetic scene for `task` with `seed`. `None` for an unknown task id.
+/// The robot a synthetic scene is generated for: the scene's robot entry and the scale of its
+/// placements.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SynthRobot {
+    /// The scene's `robot` entry.
+    pub file: RobotFile,
+    /// Placement scale: the robot's sampled reach from its shoulder divided by the RM75's
+    /// (`eval::placement_scale`). Every radial distance from the base (start, target, the
+    /// book's slot) and the book slot's height are multiplied by it; object sizes, lifts,
+    /// approach depths and the table are not.
+    pub scale: f64,
+}
+
+impl SynthRobot {
+    /// The shipped RM75 at scale 1 (the paper's setup).
+    pub fn rm75() -> Self {
+        Self {
+            file: RobotFile {
+                name: Some("rm75".into()),
+                ..RobotFile::default()
+            },
+            scale: 1.0,
+        }
+    }
+}
+
+/// [`generate_for`] the shipped RM75.
 pub fn generate(task: &str, seed: u64) -> Option<SceneFile> {
+    generate_for(task, seed, &SynthRobot::rm75())
+}
+
+/// The scene of `task` with `seed` for `robot` (`None` for an unknown task). The same task and
+/// seed draw the same random numbers for every robot: only the scale differs.
+pub fn generate_for(task: &str, seed: u64, robot: &SynthRobot) -> Option<SceneFile> {
     let sp = spec(task)?;
+    let k = robot.scale;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(
         seed ^ (task.len() as u64) << 40 ^ u64::from(task.as_bytes()[0]) << 48,
     );
     // Start on the table; target placed per task. Both within the arm's region, some near the
     // edge of its reach.
-    let r0: f64 = rng.random_range(0.22..0.56);
+    let r0: f64 = k * rng.random_range(0.22..0.56);
     let a0: f64 = rng.random_range(-0.9..0.9);
     let yaw0: f64 = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
     let start = Pose::new(rz(yaw0), Vec3::new(r0 * a0.cos(), r0 * a0.sin(), sp.half.z));
-    let r1: f64 = rng.random_range(0.22..0.70);
+    let r1: f64 = k * rng.random_range(0.22..0.70);
     let a1: f64 = a0 + rng.random_range(0.5..1.3_f64) * if a0 > 0.0 { -1.0 } else { 1.0 };
     let (target, target_rot) = match task {
         "book" => {
@@ -150,8 +184,8 @@ pub fn generate(task: &str, seed: u64) -> Option<SceneFile> {
             let dir = Vec3::new(a1.cos(), a1.sin(), 0.0);
             let tangent = Vec3::new(-a1.sin(), a1.cos(), 0.0);
             let rot = Mat3::from_columns(&[dir, tangent.cross(&dir), tangent]);
-            let r = rng.random_range(0.55..0.72);
-            let z = rng.random_range(0.20..0.38);
+            let r = k * rng.random_range(0.55..0.72);
+            let z = k * rng.random_range(0.20..0.38);
             (Vec3::new(r * a1.cos(), r * a1.sin(), z), rot)
         }
         _ => {
@@ -264,10 +298,7 @@ pub fn generate(task: &str, seed: u64) -> Option<SceneFile> {
     Some(SceneFile {
         schema_version: SCHEMA_VERSION,
         id: Some(format!("{task}-seed{seed}")),
-        robot: RobotFile {
-            name: Some("rm75".into()),
-            ..RobotFile::default()
-        },
+        robot: robot.file.clone(),
         table_z: 0.0,
         object: Some(object),
         trajectory,

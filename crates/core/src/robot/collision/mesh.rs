@@ -76,13 +76,13 @@ pub enum MeshError {
     Degenerate(PathBuf, String),
 }
 
-/// Loads a mesh file, scales its vertices and takes their convex hull.
-pub fn load_hull(
+/// Finds (the first existing of [`candidates`]) and reads a mesh file: STL, OBJ or COLLADA
+/// through `mesh-loader`, at most [`crate::limits::MAX_FILE_BYTES`].
+pub(crate) fn read_mesh(
     filename: &str,
     urdf_dir: Option<&Path>,
     search: &MeshSearch,
-    scale: [f64; 3],
-) -> Result<(PathBuf, Arc<ConvexPolyhedron>), MeshError> {
+) -> Result<(PathBuf, mesh_loader::Scene), MeshError> {
     let tried = candidates(filename, urdf_dir, search);
     let Some(path) = tried.iter().find(|p| p.is_file()).cloned() else {
         return Err(MeshError::Missing(tried));
@@ -102,6 +102,17 @@ pub fn load_hull(
     let scene = mesh_loader::Loader::default()
         .load(&path)
         .map_err(|e| MeshError::Unreadable(path.clone(), e.to_string()))?;
+    Ok((path, scene))
+}
+
+/// Loads a mesh file, scales its vertices and takes their convex hull.
+pub fn load_hull(
+    filename: &str,
+    urdf_dir: Option<&Path>,
+    search: &MeshSearch,
+    scale: [f64; 3],
+) -> Result<(PathBuf, Arc<ConvexPolyhedron>), MeshError> {
+    let (path, scene) = read_mesh(filename, urdf_dir, search)?;
     let mut pts = Vec::new();
     for m in &scene.meshes {
         for v in &m.vertices {
