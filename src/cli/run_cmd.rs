@@ -185,6 +185,7 @@ pub(crate) fn refinement_json(r: &physv2a_core::plan::refine::Refinement) -> ser
         "candidate": r.candidate,
         "bounds_from": r.bounds_from,
         "levels_used": r.levels_used,
+        "level1_reason": r.level1_reason,
         "level2_reason": r.level2_reason,
         "frames": r.frames.iter().map(|f| json!({
             "frame": f.frame,
@@ -287,8 +288,9 @@ pub(crate) fn print_human(t: &Trace) {
     if let Some(r) = &t.refinement {
         let (b, a) = (&r.before, &r.after);
         println!(
-            "refinement: levels {:?} ({}) · bounds from {} · objective {:.4} → {:.4} (level 1 {:.4})",
+            "refinement: levels {:?} (level 1 {}; level 2 {}) · bounds from {} · objective {:.4} → {:.4} (level 1 {:.4})",
             r.levels_used,
+            r.level1_reason,
             r.level2_reason,
             r.bounds_from,
             r.objective_before.total,
@@ -369,8 +371,18 @@ pub(crate) fn run(a: &RunArgs, search: &MeshSearch) -> Result<()> {
     if let Some(p) = &a.trace {
         physv2a_core::io::write_atomic(p, serde_json::to_string(&trace)?.as_bytes())?;
     }
+    // A run with no selection is a valid answer: the funnel is printed and the recording
+    // written, and there is nothing to export (a warning, exit 0).
     if let (Some(kind), Some(out)) = (a.export, &a.out) {
-        export(&trace, &ctx.model, kind, out, a.period_ms)?;
+        if trace.selected.is_some() {
+            export(&trace, &ctx.model, kind, out, a.period_ms)?;
+        } else {
+            eprintln!(
+                "warning: --export: nothing to export: no candidate was selected ({}); {} not written",
+                trace.selection_rule,
+                out.display()
+            );
+        }
     }
     if a.record.is_some() || a.viewer.serve || a.viewer.connect.is_some() || a.viewer.spawn {
         let mut session = physv2a_core::session::Session::new(

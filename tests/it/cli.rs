@@ -523,10 +523,13 @@ fn run_exports_the_selected_trajectory() {
         .0,
         0
     );
-    // No selection: nothing to export, a clear message, exit 1.
+    // No selection is a valid answer: nothing to export (a warning), the funnel printed and
+    // the recording written, exit 0; the export file is not written.
     let s = dir.path().join("s.json");
     std::fs::write(&s, r#"{"kappa_safe": 1.0001}"#).unwrap();
-    let (code, _, err) = run(&[
+    let none = dir.path().join("none.json");
+    let rrd = dir.path().join("none.rrd");
+    let (code, stdout, err) = run(&[
         "run",
         &asset("scenes/demo.json"),
         "--settings",
@@ -534,8 +537,13 @@ fn run_exports_the_selected_trajectory() {
         "--export",
         "ros2",
         "--out",
-        out.to_str().unwrap(),
+        none.to_str().unwrap(),
+        "--record",
+        rrd.to_str().unwrap(),
     ]);
-    assert_eq!(code, 1, "{err}");
+    assert_eq!(code, 0, "{err}");
     assert!(err.contains("nothing to export"), "{err}");
+    assert!(stdout.contains("funnel:"), "{stdout}");
+    assert!(rrd.is_file());
+    assert!(!none.exists());
 }

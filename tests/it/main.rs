@@ -27,4 +27,5 @@ mod record;
 #[path = "../core/reference.rs"]
 mod reference;
 mod smask;
+mod third_party;
 mod vlm;

@@ -9,12 +9,13 @@ use physv2a_core::robot::collision::MeshSearch;
 use physv2a_core::scene::Scene;
 
 #[derive(Debug, Default, Clone, PartialEq)]
-struct EntityStats {
-    rows: usize,
-    archetypes: std::collections::BTreeSet<String>,
+pub(crate) struct EntityStats {
+    pub(crate) rows: usize,
+    pub(crate) archetypes: std::collections::BTreeSet<String>,
 }
 
-fn decode(path: &std::path::Path) -> BTreeMap<String, EntityStats> {
+/// Per entity path: rows and archetypes of a saved recording.
+pub(crate) fn decode(path: &std::path::Path) -> BTreeMap<String, EntityStats> {
     use rerun::external::re_log_encoding::DecoderApp;
     use rerun::external::re_log_types::LogMsg;
     let f = std::io::BufReader::new(std::fs::File::open(path).unwrap());

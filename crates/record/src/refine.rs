@@ -129,8 +129,8 @@ pub(crate) fn log_refinement(rec: &RecordingStream, t: &Trace) -> rerun::Recordi
     }
     let (b, a) = (&r.before, &r.after);
     let mut md = format!(
-        "# Refinement of candidate #{}\n\nLevels used: {:?} — {}\n\nBounds: {}\n\n| metric | gate | refined |\n|---|---:|---:|\n",
-        r.candidate, r.levels_used, r.level2_reason, r.bounds_from
+        "# Refinement of candidate #{}\n\nLevels used: {:?} — level 1 {}; level 2 {}\n\nBounds: {}\n\n| metric | gate | refined |\n|---|---:|---:|\n",
+        r.candidate, r.levels_used, r.level1_reason, r.level2_reason, r.bounds_from
     );
     for (name, x, y) in [
         ("mean SPD AIRM ↓", b.mean_airm, a.mean_airm),

@@ -216,9 +216,21 @@ pub(crate) fn log_world(
                     .with_show_labels(false),
             )?;
         }
-        // The robot follows the executed (refined, when the method refines) joints.
-        if let (Some(spec), Some(joints)) = (robot, t.executed_joints()) {
-            log_robot(rec, t, spec, joints)?;
+    }
+    // The robot follows the executed (refined, when the method refines) joints; with nothing
+    // executed it stands at the run's IK home on every frame.
+    if let Some(r) = robot {
+        let home;
+        let joints = match t.executed_joints() {
+            Some(j) => j,
+            None if !t.home.is_empty() => {
+                home = vec![t.home.clone(); t.times.len().max(1)];
+                &home[..]
+            }
+            None => &[],
+        };
+        if !joints.is_empty() {
+            log_robot(rec, t, r, joints)?;
         }
     }
     Ok(())

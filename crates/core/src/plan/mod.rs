@@ -276,6 +276,7 @@ impl Planner<'_> {
             },
             qgmm_threshold: tau,
             table_z,
+            home: self.home.clone(),
             times: scene.times.clone(),
             object: scene.object.iter().map(trace::pose_row).collect(),
             target: scene.target.as_ref().map(trace::pose_row),

@@ -157,6 +157,10 @@ pub struct Trace {
     pub qgmm_threshold: f64,
     /// Table height used (m).
     pub table_z: f64,
+    /// The IK home the run seeded its start IK with (`settings.ik.home`, resolved); the
+    /// recorder draws the robot there when nothing is executed.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub home: Vec<f64>,
     /// Frame times (s).
     pub times: Vec<f64>,
     /// Object trajectory rows `[x, y, z, qx, qy, qz, qw]`.

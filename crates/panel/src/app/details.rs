@@ -60,6 +60,10 @@ impl PanelApp {
             ui.separator();
             ui.heading("Refinement");
             ui.label(format!("levels {:?}: {}", r.levels_used, r.level2_reason));
+            // A seven-joint arm uses level 1; say so only when it could not.
+            if r.level1_reason.starts_with("no redundancy") {
+                ui.label(format!("level 1: {}", r.level1_reason));
+            }
             egui::Grid::new("refined_metrics")
                 .striped(true)
                 .show(ui, |ui| {

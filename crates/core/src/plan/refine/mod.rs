@@ -88,8 +88,12 @@ pub struct Refinement {
     pub candidate: usize,
     /// Where the bounds came from (`smask` or `none: every s = 0`).
     pub bounds_from: String,
-    /// Levels that ran (`[1]` or `[1, 2]`).
+    /// Levels that ran (`[1]`, `[1, 2]`, or `[]` / `[2]` on an arm without redundancy).
     pub levels_used: Vec<u8>,
+    /// Whether level 1 (the redundancy, Eq. 24-25) ran: `used: n = 7 joints, null space of
+    /// dimension 1`, or `no redundancy (n = 6): skipped` on an arm without a null space.
+    #[serde(default)]
+    pub level1_reason: String,
     /// Why level 2 ran or did not.
     pub level2_reason: String,
     /// Per frame.
@@ -308,10 +312,26 @@ pub fn refine(ctx: &GateContext<'_>, data: &mut Data, input: &RefineInput<'_>) -
         level1_configs: profile.options.iter().map(|o| o.len() - 1).sum(),
         ..Effort::default()
     };
-    let l1 = level1::run(ctx, &profile, input.joints, &evals0);
-    let mut joints = l1.joints;
-    let mut evals = l1.evals;
-    let mut level: Vec<u8> = l1.changed.iter().map(|&c| u8::from(c)).collect();
+    // Level 1 moves in the Jacobian's null space: an arm with six joints or fewer has none.
+    let dof = model.dof();
+    let (mut joints, mut evals, mut level, level1_reason, mut levels_used) = if dof > 6 {
+        let l1 = level1::run(ctx, &profile, input.joints, &evals0);
+        let level: Vec<u8> = l1.changed.iter().map(|&c| u8::from(c)).collect();
+        let why = format!(
+            "used: n = {dof} joints, null space of dimension {}",
+            dof - 6
+        );
+        (l1.joints, l1.evals, level, why, vec![1u8])
+    } else {
+        effort.level1_configs = 0;
+        (
+            input.joints.to_vec(),
+            evals0.clone(),
+            vec![0u8; n],
+            format!("no redundancy (n = {dof}): skipped"),
+            Vec::new(),
+        )
+    };
     let objective_level1 =
         objective::trajectory_objective(w, model, &evals, &joints, targets, s.eps);
     let deficient = evals
@@ -319,7 +339,6 @@ pub fn refine(ctx: &GateContext<'_>, data: &mut Data, input: &RefineInput<'_>) -
         .filter(|e| e.sigma_min < rs.sigma_target || e.kappa > rs.kappa_target)
         .count();
     let mut xi = vec![[0.0; 6]; n];
-    let mut levels_used = vec![1u8];
     let level2_reason = if deficient == 0 {
         format!(
             "not needed: after level 1 every frame has sigma_min >= {} and kappa <= {}",
@@ -423,6 +442,7 @@ pub fn refine(ctx: &GateContext<'_>, data: &mut Data, input: &RefineInput<'_>) -
         candidate: input.candidate,
         bounds_from: input.bounds_from.to_owned(),
         levels_used,
+        level1_reason,
         level2_reason,
         frames,
         before,
