@@ -266,7 +266,7 @@ pub(crate) fn run(cmd: RobotCmd, search: &MeshSearch) -> Result<()> {
 }
 
 fn info(model: &Model, geometry: &GeometryModel, json: bool) -> Result<()> {
-    for w in &geometry.warnings {
+    for w in model.warnings.iter().chain(&geometry.warnings) {
         eprintln!("warning: {w}");
     }
     let mut data = Data::new(model);
@@ -291,6 +291,11 @@ fn info(model: &Model, geometry: &GeometryModel, json: bool) -> Result<()> {
         })
         .collect();
     let allowed = geometry.allowed_collisions();
+    // The TCP's axes in the base frame at q = 0 (grasps approach along +z, close along y).
+    let axis = |i: usize| {
+        let c = t.rot.column(i);
+        [c[0], c[1], c[2]]
+    };
     if json {
         return print_json(&json!({
             "name": model.name,
@@ -325,7 +330,9 @@ fn info(model: &Model, geometry: &GeometryModel, json: bool) -> Result<()> {
             "fk_zero": {
                 "position": [t.pos.x, t.pos.y, t.pos.z],
                 "quaternion_xyzw": t.quaternion_xyzw(),
+                "axes": {"x": axis(0), "y": axis(1), "z": axis(2)},
             },
+            "off_chain_joints": model.off_chain,
         }));
     }
     println!(
@@ -358,6 +365,32 @@ fn info(model: &Model, geometry: &GeometryModel, json: bool) -> Result<()> {
         );
     }
     println!("FK at q = 0: position {}", fmt_vec(t.pos.as_slice()));
+    println!(
+        "TCP axes at q = 0 (base frame; grasps approach along +z): x {} y {} z {}",
+        fmt_vec(&axis(0)),
+        fmt_vec(&axis(1)),
+        fmt_vec(&axis(2))
+    );
+    if !model.off_chain.is_empty() {
+        println!(
+            "joints off the chain, held at 0 ({}):",
+            model.off_chain.len()
+        );
+        for j in &model.off_chain {
+            println!(
+                "  {:<24} {:<10} {} → {}{}",
+                j.name,
+                j.kind,
+                j.parent_link,
+                j.child_link,
+                if j.below_tip {
+                    "  (below the tip: moves with it, not part of the chain)"
+                } else {
+                    ""
+                }
+            );
+        }
+    }
     println!("collision bodies ({}):", geometry.bodies.len());
     for (b, label) in geometry.bodies.iter().zip(geometry.labels()) {
         println!(

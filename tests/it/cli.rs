@@ -547,3 +547,115 @@ fn run_exports_the_selected_trajectory() {
     assert!(rrd.is_file());
     assert!(!none.exists());
 }
+
+#[test]
+fn one_tool_rule_and_the_robot_identity_across_paths() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // The default tip keeps its documented offset whether named or not; another tip has none;
+    // --tcp-offset wins.
+    let z = |args: &[&str]| {
+        let mut a = vec!["robot", "fk", "rm75", "--q", "0,0,0,0,0,0,0", "--json"];
+        a.extend_from_slice(args);
+        json(&a)["position"][2].as_f64().unwrap()
+    };
+    let (plain, named) = (z(&[]), z(&["--tip", "link_7"]));
+    assert!((plain - named).abs() < 1e-12);
+    assert!((plain - z(&["--no-tcp"]) - 0.13).abs() < 1e-9);
+    assert!((z(&["--tcp-offset", "0,0,0.2,0,0,0,1"]) - z(&["--no-tcp"]) - 0.2).abs() < 1e-9);
+    let six = json(&[
+        "robot",
+        "fk",
+        "rm75",
+        "--q",
+        "0,0,0,0,0,0",
+        "--tip",
+        "link_6",
+        "--json",
+    ]);
+    assert!(six["position"][2].as_f64().unwrap() < plain);
+    // Bad tools exit 2 naming what is wrong.
+    let (code, _, err) = run(&[
+        "robot",
+        "fk",
+        "rm75",
+        "--q",
+        "0,0,0,0,0,0,0",
+        "--tip",
+        "nope",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("nope"), "{err}");
+    let (code, _, err) = run(&[
+        "robot",
+        "fk",
+        "rm75",
+        "--q",
+        "0,0,0,0,0,0,0",
+        "--tcp-offset",
+        "0,0,0,1,1,0,0",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--tcp-offset") && err.contains("norm"),
+        "{err}"
+    );
+    // A prior trained through one path serves the same URDF through another, and refuses
+    // another tip naming it.
+    let urdf_dir = d.join("urdf");
+    std::fs::create_dir_all(&urdf_dir).unwrap();
+    let urdf = urdf_dir.join("rm75.urdf");
+    std::fs::copy(asset("robots/rm75.urdf"), &urdf).unwrap();
+    let q = d.join("q.json");
+    let (code, _, err) = run(&[
+        "qgmm",
+        "train",
+        "--robot",
+        urdf.to_str().unwrap(),
+        "--samples",
+        "5000",
+        "--components",
+        "4",
+        "--out",
+        q.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let other_path = d.join("urdf/../urdf/rm75.urdf");
+    let settings = d.join("s.json");
+    std::fs::write(
+        &settings,
+        serde_json::json!({ "qgmm_model": q }).to_string(),
+    )
+    .unwrap();
+    for (tip, want) in [(None, 0), (Some("link_6"), 2)] {
+        let scene = d.join("scene.json");
+        let mut a = vec![
+            "scene",
+            "synth",
+            "--task",
+            "tray",
+            "--robot",
+            other_path.to_str().unwrap(),
+            "--out",
+            scene.to_str().unwrap(),
+        ];
+        if let Some(t) = tip {
+            a.extend_from_slice(&["--tip", t]);
+        }
+        let (code, _, err) = run(&a);
+        assert_eq!(code, 0, "{err}");
+        let (code, _, err) = run(&[
+            "run",
+            scene.to_str().unwrap(),
+            "--settings",
+            settings.to_str().unwrap(),
+        ]);
+        assert_eq!(code, want, "{tip:?}: {err}");
+        if want == 2 {
+            assert!(
+                err.contains("meta.identity") && err.contains("joints"),
+                "{err}"
+            );
+        }
+    }
+}

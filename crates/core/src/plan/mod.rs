@@ -251,6 +251,7 @@ impl Planner<'_> {
         let diagnosis = diagnosis::diagnose(&ctx, scene, &cands);
         timings.insert(Timing::Diagnosis, t_diag.elapsed().as_secs_f64() * 1e3);
         let mut warnings = scene.warnings.clone();
+        warnings.extend(model.warnings.iter().cloned());
         warnings.extend(self.geometry.warnings.iter().cloned());
         if cands.is_empty() {
             warnings.push("no candidates: the scene has no grasps".into());

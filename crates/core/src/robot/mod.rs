@@ -30,7 +30,7 @@ pub use kinematics::{fk, fk_all_links, jacobian};
 pub use metrics::{
     Conditioning, L0_DEFAULT, conditioning, joint_limit_margin, joint_step_sq, scaled_jacobian_gram,
 };
-pub use model::{Joint, JointKind, Model};
+pub use model::{Joint, JointKind, Model, OffChainJoint};
 pub use sequential::{SEQUENTIAL_MAX_ITERS, SeqOptions, SeqResult, WaypointStatus, solve_sequence};
 pub use shipped::{Robot, RobotSpec, RobotView, SHIPPED_NAMES, TipChoice};
 pub use urdf::{ModelOptions, model_from_urdf, model_from_urdf_str};

@@ -72,6 +72,21 @@ impl Joint {
     }
 }
 
+/// A movable URDF joint off the root → tip chain.
+#[derive(Clone, Debug, Serialize)]
+pub struct OffChainJoint {
+    /// URDF joint name.
+    pub name: String,
+    /// URDF joint type (`revolute`, `prismatic`, `continuous`, ...).
+    pub kind: String,
+    /// URDF parent link.
+    pub parent_link: String,
+    /// URDF child link.
+    pub child_link: String,
+    /// True when the joint hangs below the tip (a jaw or fingers the chain leaves out).
+    pub below_tip: bool,
+}
+
 /// A rotation matrix that is a signed permutation: column `c` is `signs[c] · e_{rows[c]}`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct SignedPerm {
@@ -126,6 +141,12 @@ pub struct Model {
     pub joints: Vec<Joint>,
     /// Every link frame the model can place, for drawing.
     pub links: Vec<ChainLink>,
+    /// The URDF's movable joints that are not on the chain, held at 0 (fingers, mimic joints,
+    /// an `ee_link`'s joint, a jaw below the tip).
+    pub off_chain: Vec<OffChainJoint>,
+    /// What the loader noticed and the user should know (a gripper joint on an automatically
+    /// chosen chain); runs copy them into the trace, the CLI prints them.
+    pub warnings: Vec<String>,
     /// Internal: root frame → internal frame of the first joint at q = 0 is in `joints[0]`;
     /// this is internal frame of the last joint → TCP (or tip).
     #[serde(skip)]

@@ -16,9 +16,27 @@ use std::collections::{HashMap, HashSet};
 use urdf_rs::JointType;
 
 use super::chain::{ChainLink, Inertial};
-use super::model::{Joint, JointKind, Model, SignedPerm};
+use super::model::{Joint, JointKind, Model, OffChainJoint, SignedPerm};
 use crate::math::{Mat3, Pose, Vec3};
 use crate::{Error, Result};
+
+/// True when link `start` is `ancestor` or lies below it (`parent_of`: child → parent link).
+fn descends_from<'a>(
+    parent_of: &HashMap<&'a str, &'a str>,
+    ancestor: &str,
+    start: &'a str,
+) -> bool {
+    let mut l = start;
+    loop {
+        if l == ancestor {
+            return true;
+        }
+        match parent_of.get(l) {
+            Some(p) => l = p,
+            None => return false,
+        }
+    }
+}
 
 /// How to cut the chain out of the URDF tree.
 #[derive(Clone, Debug, Default)]
@@ -432,6 +450,26 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, origin: &str, opts: &ModelOptions
         }
     }
 
+    // Movable joints off the chain (fingers, a jaw below the tip, an ee_link's joint): held at 0.
+    let parent_of: HashMap<&str, &str> = robot
+        .joints
+        .iter()
+        .map(|j| (j.child.link.as_str(), j.parent.link.as_str()))
+        .collect();
+    let below_tip = |start: &str| descends_from(&parent_of, &tip, start);
+    let off_chain: Vec<OffChainJoint> = robot
+        .joints
+        .iter()
+        .enumerate()
+        .filter(|(ji, j)| !chain_index.contains_key(ji) && j.joint_type != JointType::Fixed)
+        .map(|(_, j)| OffChainJoint {
+            name: j.name.clone(),
+            kind: format!("{:?}", j.joint_type).to_lowercase(),
+            parent_link: j.parent.link.clone(),
+            child_link: j.child.link.clone(),
+            below_tip: below_tip(&j.parent.link),
+        })
+        .collect();
     if joints.len() > crate::limits::MAX_JOINTS {
         return Err(model_err(
             origin,
@@ -443,7 +481,30 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, origin: &str, opts: &ModelOptions
             ),
         ));
     }
+    // A tip picked automatically may end in a gripper's own joint (the Z1's jaw): say so.
+    let mut warnings = Vec::new();
+    if opts.tip.is_none()
+        && let Some(last) = joints.last()
+    {
+        let looks = |n: &str| {
+            let n = n.to_lowercase();
+            ["grip", "finger", "jaw", "claw"]
+                .iter()
+                .any(|k| n.contains(k))
+        };
+        if looks(&last.name) || looks(&last.child_link) {
+            warnings.push(format!(
+                "{origin}: the automatically chosen tip \"{tip}\" puts joint \"{}\" (a gripper joint, by its name) on the chain as joint {} of {}; pass --tip {} (or the scene's robot.tip) to leave it out",
+                last.name,
+                joints.len(),
+                joints.len(),
+                last.parent_link
+            ));
+        }
+    }
     Ok(Model {
+        off_chain,
+        warnings,
         name: robot.name.clone(),
         origin: origin.to_owned(),
         root_link: root.to_owned(),
