@@ -40,6 +40,8 @@ arm() {
   if [ -x "$VIEWER" ]; then
     "$VIEWER" --headless --renderer vulkan --window-size 1600x900 --hide-welcome-screen \
       --screenshot-to "docs/robot_$name.png" "$OUT/${name}_tray.rrd" >/dev/null 2>&1 || true
+    # Half size (the viewer renders at 2x): what the README shows, at a tenth of the bytes.
+    python3 -c "from PIL import Image; im = Image.open('docs/robot_$name.png').convert('RGB'); im.resize((im.width // 2, im.height // 2), Image.LANCZOS).save('docs/robot_$name.png', optimize=True)" 2>/dev/null || true
   fi
 }
 arm xarm7 xarm_description/urdf/xarm7.urdf

@@ -130,7 +130,9 @@ fn log_selected(
     let n = track.frames.len();
     let frames = TimeColumn::new_sequence("frame", 0..n as i64);
     let secs = TimeColumn::new_duration_secs("time_s", t.times.iter().copied().take(n));
-    let color = Color::from_unmultiplied_rgba(255, 170, 60, 70);
+    // Faint over a drawn visual (the arm a reviewer knows stays visible), stronger without one.
+    let has_visual = robot.visual.is_some_and(|v| !v.bodies.is_empty());
+    let color = Color::from_unmultiplied_rgba(255, 170, 60, if has_visual { 28 } else { 70 });
     for (i, (b, label)) in geometry.bodies.iter().zip(labels).enumerate() {
         let path = format!("world/collision/robot/{}", label.replace(['[', ']'], "_"));
         log_shape(
