@@ -16,18 +16,26 @@ use physv2a_panel::{EditState, PanelApp};
 use crate::common::asset;
 
 fn app(method: Method) -> PanelApp {
-    let path = asset("scenes/tray.json");
-    let scene = Scene::load(std::path::Path::new(&path)).unwrap();
-    let mask = physv2a_core::smask::suggest_heuristic(&scene).unwrap();
-    let settings = Settings::default();
-    let ws = physv2a_panel::workspace(
-        scene,
-        std::path::Path::new("."),
-        &path,
-        &settings,
+    app_for(
+        &asset("scenes/tray.json"),
+        Settings::default(),
         &physv2a_core::robot::collision::MeshSearch::from_env(),
+        method,
     )
-    .unwrap();
+}
+
+/// The panel on the scene file `path` (its robot's meshes found through `search`).
+pub(crate) fn app_for(
+    path: &str,
+    settings: Settings,
+    search: &physv2a_core::robot::collision::MeshSearch,
+    method: Method,
+) -> PanelApp {
+    let p = std::path::Path::new(path);
+    let scene = Scene::load(p).unwrap();
+    let mask = physv2a_core::smask::suggest_heuristic(&scene).unwrap();
+    let base = p.parent().unwrap_or(std::path::Path::new("."));
+    let ws = physv2a_panel::workspace(scene, base, path, &settings, search).unwrap();
     let edit = EditState {
         settings,
         method,
@@ -39,7 +47,7 @@ fn app(method: Method) -> PanelApp {
     a
 }
 
-fn harness(a: PanelApp) -> Harness<'static, PanelApp> {
+pub(crate) fn harness(a: PanelApp) -> Harness<'static, PanelApp> {
     Harness::builder()
         .with_size(egui::vec2(1500.0, 950.0))
         .with_pixels_per_point(1.0)
@@ -47,7 +55,7 @@ fn harness(a: PanelApp) -> Harness<'static, PanelApp> {
 }
 
 /// Steps the harness until the worker has answered.
-fn settle(h: &mut Harness<'_, PanelApp>) {
+pub(crate) fn settle(h: &mut Harness<'_, PanelApp>) {
     let t = Instant::now();
     loop {
         h.run_steps(2);
@@ -63,7 +71,7 @@ fn settle(h: &mut Harness<'_, PanelApp>) {
     }
 }
 
-fn snapshot(h: &mut Harness<'_, PanelApp>, name: &str) {
+pub(crate) fn snapshot(h: &mut Harness<'_, PanelApp>, name: &str) {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("screenshots_offscreen");
     h.snapshot_options(
         name,

@@ -151,6 +151,28 @@ fn third_party_arms_run_end_to_end_with_their_meshes_drawn() {
                 assert!(traj.is_file(), "{name} {task}: no export");
             }
         }
+        if name == "ur5" {
+            // The panel on a six-axis arm nobody here wrote: it plans, shows the level-1 line,
+            // and renders (reviewed snapshot).
+            let search = physv2a_core::robot::collision::MeshSearch {
+                package_paths: vec![robots.clone()],
+                skip_missing: false,
+            };
+            let settings = physv2a_core::plan::Settings {
+                qgmm_model: Some(s(&q).to_owned()),
+                ..Default::default()
+            };
+            let scene = d.join("ur5_tray.json");
+            let a =
+                crate::gui::app_for(s(&scene), settings, &search, physv2a_core::plan::Method::M3);
+            let mut h = crate::gui::harness(a);
+            crate::gui::settle(&mut h);
+            let t = h.state().trace.clone().unwrap();
+            if let Some(r) = &t.refinement {
+                assert_eq!(r.level1_reason, "no redundancy (n = 6): skipped");
+            }
+            crate::gui::snapshot(&mut h, "panel_ur5");
+        }
         let mask = d.join(format!("{name}_mask.json"));
         ok(&[
             "smask",
