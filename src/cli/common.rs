@@ -114,6 +114,10 @@ pub(crate) struct ToolArgs {
     /// robot.tip / robot.tcp_offset.
     #[arg(long, value_name = "X,Y,Z,QX,QY,QZ,QW", allow_hyphen_values = true)]
     pub(crate) tcp_offset: Option<String>,
+    /// Place a movable joint off the chain (a finger, a jaw) at VALUE (rad or m) instead of 0,
+    /// as a scene's robot.fixed_joints; repeatable.
+    #[arg(long, value_name = "NAME=VALUE", allow_hyphen_values = true)]
+    pub(crate) fixed_joint: Vec<String>,
 }
 
 impl ToolArgs {
@@ -124,7 +128,25 @@ impl ToolArgs {
             .as_deref()
             .map(|s| super::args::parse_pose("--tcp-offset", s))
             .transpose()?;
-        Ok(physv2a_core::robot::Robot::resolve(robot)?.with_tool(self.tip.as_deref(), tcp))
+        let mut spec =
+            physv2a_core::robot::Robot::resolve(robot)?.with_tool(self.tip.as_deref(), tcp);
+        spec.fixed_joints = self.fixed_joints()?;
+        Ok(spec)
+    }
+
+    /// `--fixed-joint NAME=VALUE`, parsed.
+    fn fixed_joints(&self) -> Result<std::collections::BTreeMap<String, f64>> {
+        let mut out = std::collections::BTreeMap::new();
+        for (i, a) in self.fixed_joint.iter().enumerate() {
+            let (name, v) = a
+                .split_once('=')
+                .ok_or_else(|| bad(format!("--fixed-joint[{i}]: \"{a}\" is not NAME=VALUE")))?;
+            let v = super::args::parse_n(&format!("--fixed-joint[{i}]"), v, 1, "one value")?[0];
+            if out.insert(name.trim().to_owned(), v).is_some() {
+                return Err(bad(format!("--fixed-joint[{i}]: {name} given twice")));
+            }
+        }
+        Ok(out)
     }
 
     /// The chain of `robot` with this tool.
@@ -164,6 +186,7 @@ impl ToolArgs {
             file: physv2a_core::scene::RobotFile {
                 tip: self.tip.clone(),
                 tcp_offset: tcp.map(|p| physv2a_core::scene::PoseFile::from_pose(&p)),
+                fixed_joints: self.fixed_joints()?,
                 ..file
             },
             scale: physv2a_core::eval::placement_scale(&model)?,

@@ -5,7 +5,7 @@ use physv2a_core::robot::{ModelOptions, model_from_urdf_str};
 fn err(urdf: &str, tip: Option<&str>) -> String {
     let opts = ModelOptions {
         tip: tip.map(str::to_owned),
-        tcp_offset: None,
+        ..ModelOptions::default()
     };
     model_from_urdf_str(urdf, "test.urdf", &opts)
         .unwrap_err()

@@ -659,3 +659,48 @@ fn one_tool_rule_and_the_robot_identity_across_paths() {
         }
     }
 }
+
+#[test]
+fn fixed_joints_place_the_links_off_the_chain() {
+    let q = "0,0,0,-1.5,0,1.5,0.7";
+    let finger_y = |extra: &[&str]| {
+        let mut a = vec!["robot", "collide", "panda", "--q", q, "--json"];
+        a.extend_from_slice(extra);
+        let v = json(&a);
+        v["bodies"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|b| b["link"] == "panda_leftfinger")
+            .map(|b| b["position"].clone())
+            .unwrap()
+    };
+    let closed = finger_y(&[]);
+    let open = finger_y(&["--fixed-joint", "panda_finger_joint1=0.04"]);
+    let d: f64 = (0..3)
+        .map(|i| (open[i].as_f64().unwrap() - closed[i].as_f64().unwrap()).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!((d - 0.04).abs() < 1e-9, "the finger moved {d} m");
+    for (arg, needle) in [
+        ("panda_finger_joint1=0.5", "not within the joint's limits"),
+        ("panda_joint3=0.1", "is on the chain"),
+        ("nope=1", "is not a joint"),
+        ("panda_finger_joint1", "NAME=VALUE"),
+    ] {
+        let (code, _, err) = run(&["robot", "collide", "panda", "--q", q, "--fixed-joint", arg]);
+        assert_eq!(code, 2, "{arg}: {err}");
+        assert!(err.contains(needle), "{arg}: {err}");
+    }
+    // In a scene: robot.fixed_joints, checked and named.
+    let dir = tempfile::tempdir().unwrap();
+    let mut scene: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(asset("scenes/demo.json")).unwrap()).unwrap();
+    scene["robot"] =
+        serde_json::json!({"name": "panda", "fixed_joints": {"panda_finger_joint1": 9.0}});
+    let p = dir.path().join("s.json");
+    std::fs::write(&p, scene.to_string()).unwrap();
+    let (code, _, err) = run(&["run", p.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("robot.fixed_joints"), "{err}");
+}

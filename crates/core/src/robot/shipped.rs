@@ -24,6 +24,8 @@ pub struct RobotSpec {
     pub default_tip: Option<String>,
     /// `tip_from_tcp` for the default tip (identity for third-party URDFs).
     pub tcp_offset: Pose,
+    /// Values of movable joints off the chain (fingers, a jaw); the others are held at 0.
+    pub fixed_joints: std::collections::BTreeMap<String, f64>,
 }
 
 /// One robot as a run uses it, borrowed: its description, kinematic model and geometry model
@@ -65,12 +67,14 @@ impl Robot {
                 urdf: RM75_URDF.into(),
                 default_tip: Some("link_7".into()),
                 tcp_offset: Pose::from_translation(Vec3::new(0.0, 0.0, 0.13)),
+                fixed_joints: Default::default(),
             }),
             "panda" => Ok(RobotSpec {
                 origin: "panda".into(),
                 urdf: PANDA_URDF.into(),
                 default_tip: Some("panda_hand_tcp".into()),
                 tcp_offset: Pose::IDENTITY,
+                fixed_joints: Default::default(),
             }),
             path => {
                 let p = std::path::Path::new(path);
@@ -89,6 +93,7 @@ impl Robot {
                     urdf: crate::io::read_text(p)?,
                     default_tip: None,
                     tcp_offset: Pose::IDENTITY,
+                    fixed_joints: Default::default(),
                 })
             }
         }
@@ -125,14 +130,17 @@ impl RobotSpec {
             TipChoice::Default => ModelOptions {
                 tip: self.default_tip.clone(),
                 tcp_offset: Some(self.tcp_offset),
+                fixed_joints: self.fixed_joints.clone(),
             },
             TipChoice::DefaultNoTcp => ModelOptions {
                 tip: self.default_tip.clone(),
                 tcp_offset: None,
+                fixed_joints: self.fixed_joints.clone(),
             },
             TipChoice::Link(l) => ModelOptions {
                 tip: Some(l.clone()),
                 tcp_offset: None,
+                fixed_joints: self.fixed_joints.clone(),
             },
         };
         model_from_urdf_str(&self.urdf, &self.origin, &opts)

@@ -45,6 +45,9 @@ pub struct ModelOptions {
     pub tip: Option<String>,
     /// `tip_from_tcp` applied after the tip, or `None` for the tip frame itself.
     pub tcp_offset: Option<Pose>,
+    /// Values (rad or m) of movable joints off the chain (fingers, a jaw): where their links are
+    /// placed. Every other off-chain joint is held at 0.
+    pub fixed_joints: std::collections::BTreeMap<String, f64>,
 }
 
 fn model_err(origin: &str, element: String, message: impl Into<String>) -> Error {
@@ -445,7 +448,16 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, origin: &str, opts: &ModelOptions
                     Some(me),
                 ));
             } else {
-                stack.push((child, after, from.mul(&origin_pose(origin, j)?), Some(me)));
+                let mut o = origin_pose(origin, j)?;
+                if let Some(&v) = opts.fixed_joints.get(&j.name) {
+                    let axis = Vec3::from(j.axis.xyz.0);
+                    let axis = axis.try_normalize(1e-12).unwrap_or_else(Vec3::z);
+                    o = o.mul(&match j.joint_type {
+                        JointType::Prismatic => Pose::from_translation(axis * v),
+                        _ => Pose::new(crate::math::so3::exp(&(axis * v)), Vec3::zeros()),
+                    });
+                }
+                stack.push((child, after, from.mul(&o), Some(me)));
             }
         }
     }
@@ -470,6 +482,33 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, origin: &str, opts: &ModelOptions
             below_tip: below_tip(&j.parent.link),
         })
         .collect();
+    for (name, &v) in &opts.fixed_joints {
+        let el = format!("fixed_joints.{name}");
+        let Some(j) = robot.joints.iter().find(|j| &j.name == name) else {
+            return Err(model_err(origin, el, "is not a joint of the URDF"));
+        };
+        if joints.iter().any(|c| &c.name == name) {
+            return Err(model_err(
+                origin,
+                el,
+                "is on the chain: its value comes from the trajectory",
+            ));
+        }
+        if j.joint_type == JointType::Fixed {
+            return Err(model_err(origin, el, "is a fixed joint"));
+        }
+        let bounded = matches!(j.joint_type, JointType::Revolute | JointType::Prismatic);
+        if !v.is_finite() || (bounded && !(j.limit.lower..=j.limit.upper).contains(&v)) {
+            return Err(model_err(
+                origin,
+                el,
+                format!(
+                    "{v} is not within the joint's limits [{}, {}]",
+                    j.limit.lower, j.limit.upper
+                ),
+            ));
+        }
+    }
     if joints.len() > crate::limits::MAX_JOINTS {
         return Err(model_err(
             origin,

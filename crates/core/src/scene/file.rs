@@ -100,6 +100,10 @@ pub struct RobotFile {
     /// `tip_from_tcp` (default: the robot's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tcp_offset: Option<PoseFile>,
+    /// Values (rad or m) of movable joints off the chain, e.g. a gripper's fingers opened:
+    /// where their links (and collision bodies) are placed. Others are held at 0.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub fixed_joints: std::collections::BTreeMap<String, f64>,
 }
 
 /// One frame of the object trajectory.

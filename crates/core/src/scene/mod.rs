@@ -383,7 +383,9 @@ impl Scene {
             .as_ref()
             .map(|o| pose_from_file(o, src, "robot.tcp_offset", &mut Vec::new()))
             .transpose()?;
-        Ok(spec.with_tool(r.tip.as_deref(), tcp))
+        let mut spec = spec.with_tool(r.tip.as_deref(), tcp);
+        spec.fixed_joints = r.fixed_joints.clone();
+        Ok(spec)
     }
 
     /// The scene's robot model ([`Self::robot_spec`] with its default tip).
@@ -415,7 +417,9 @@ impl Scene {
     fn robot_err(&self, src: &str, e: &Error) -> Error {
         let r = &self.file.robot;
         let msg = e.to_string();
-        let field = if r.tip.is_some() && msg.contains("tip") {
+        let field = if msg.contains("fixed_joints.") {
+            "robot.fixed_joints"
+        } else if r.tip.is_some() && msg.contains("tip") {
             "robot.tip"
         } else if r.urdf.is_some() {
             "robot.urdf"
