@@ -173,6 +173,19 @@ fn third_party_arms_run_end_to_end_with_their_meshes_drawn() {
             }
             crate::gui::snapshot(&mut h, "panel_ur5");
         }
+        if name == "ur5" {
+            // The benchmark on a six-axis arm: its tasks generated for it, every method run.
+            let out = d.join("ur5_eval");
+            let mut args = vec!["eval", "--robot", urdf, "--tasks", "tray", "--trials", "2"];
+            args.extend_from_slice(&["--methods", "m2,m3", "--settings", s(&settings)]);
+            args.extend_from_slice(&["--package-path", &pkg, "--out", s(&out), "--json"]);
+            args.extend_from_slice(tool);
+            let (code, stdout, err) = run(&args);
+            assert_eq!(code, 0, "{err}");
+            let r: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+            assert!(r.to_string().contains("tray"), "{r}");
+            assert!(out.join("report.md").is_file());
+        }
         let mask = d.join(format!("{name}_mask.json"));
         ok(&[
             "smask",
