@@ -162,6 +162,7 @@ fn import(a: &ImportArgs) -> Result<()> {
         robot: robot_file,
         table_z: 0.0,
         object: None,
+        obstacles: Vec::new(),
         trajectory: object
             .iter()
             .enumerate()

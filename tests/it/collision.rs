@@ -380,6 +380,7 @@ fn scene_grasped(
         },
         table_z: 0.0,
         object,
+        obstacles: Vec::new(),
         trajectory: (0..20)
             .map(|i| TrajectoryFrameFile {
                 t: i as f64 * 0.1,
@@ -531,4 +532,142 @@ fn sessions_without_the_stage_replay_without_it() {
     let t: serde_json::Value = serde_json::from_str(&out).unwrap();
     let funnel = t["funnel"].as_array().unwrap();
     assert_eq!(funnel.last().unwrap()["stage"], "singularity", "{funnel:?}");
+}
+
+fn with_obstacles(mut sc: Scene, obstacles: serde_json::Value) -> Result<Scene, String> {
+    sc.file.obstacles = serde_json::from_value(obstacles).map_err(|e| e.to_string())?;
+    Scene::from_file(sc.file, "collision.json", "collision").map_err(|e| e.to_string())
+}
+
+#[test]
+fn obstacles_reject_what_passes_through_them_and_name_themselves() {
+    // The object goes along +y at x = 0.35, z = 0.15 (held from above): free without
+    // obstacles, blocked by a board standing across its path.
+    let flat = |_: usize| 0.15;
+    let free = crate::planning::plan_with(&scene_with(flat, None), &permissive(), Method::M2);
+    assert!(
+        free.candidates[0].verdict.passed(),
+        "{:?}",
+        free.candidates[0].verdict
+    );
+    let board = serde_json::json!([{
+        "id": "board", "shape": "box", "size_m": [0.3, 0.01, 0.4],
+        "pose": {"position": [0.35, 0.0, 0.2], "quaternion_xyzw": [0, 0, 0, 1]}
+    }]);
+    let sc = with_obstacles(scene_with(flat, None), board.clone()).unwrap();
+    let t = crate::planning::plan_with(&sc, &permissive(), Method::M2);
+    let c = &t.candidates[0];
+    assert_eq!(
+        c.verdict.stage(),
+        Some(StageId::Collision),
+        "{:?}",
+        c.verdict
+    );
+    let w = c.collision.as_ref().unwrap().worst.clone().unwrap();
+    assert!(w.b == "obstacle:board" || w.a == "obstacle:board", "{w:?}");
+    assert!(w.distance < 0.0);
+    assert_eq!(t.obstacles.len(), 1);
+    assert_eq!(t.obstacles[0].id, "board");
+    // The recording draws it where the stage saw it.
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("board.rrd");
+    physv2a_record::save_rrd(&t, None, &rrd, "board").unwrap();
+    let stats = crate::record::decode(&rrd);
+    let e = &stats["/world/obstacles/board"];
+    assert!(e.archetypes.contains("Boxes3D") && e.archetypes.contains("Transform3D"), "{e:?}");
+    // The same board far away is clear; a sphere, cylinder and capsule are read too.
+    let far = serde_json::json!([
+        {"id": "b", "shape": "box", "size_m": [0.1, 0.1, 0.1],
+         "pose": {"position": [-0.6, 0.0, 0.05], "quaternion_xyzw": [0, 0, 0, 1]}},
+        {"id": "s", "shape": "sphere", "radius_m": 0.05,
+         "pose": {"position": [-0.6, 0.4, 0.05], "quaternion_xyzw": [0, 0, 0, 1]}},
+        {"id": "c", "shape": "cylinder", "radius_m": 0.05, "length_m": 0.2,
+         "pose": {"position": [-0.6, -0.4, 0.1], "quaternion_xyzw": [0, 0, 0, 1]}},
+        {"id": "k", "shape": "capsule", "radius_m": 0.03, "length_m": 0.2,
+         "pose": {"position": [-0.4, -0.6, 0.1], "quaternion_xyzw": [0, 0, 0, 1]}}
+    ]);
+    let sc = with_obstacles(scene_with(flat, None), far).unwrap();
+    let t = crate::planning::plan_with(&sc, &permissive(), Method::M2);
+    assert!(
+        t.candidates[0].verdict.passed(),
+        "{:?}",
+        t.candidates[0].verdict
+    );
+    // The margin is the obstacle's own: a box 0.3 m behind the robot is clear at 0 and blocks
+    // at 0.5 (the rotating links come within 0.5 m of it), named.
+    let sc = with_obstacles(
+        scene_with(flat, None),
+        serde_json::json!([{"id": "near", "shape": "box", "size_m": [0.1, 0.1, 0.1],
+          "pose": {"position": [-0.35, 0.0, 0.05], "quaternion_xyzw": [0, 0, 0, 1]}}]),
+    )
+    .unwrap();
+    let mut s = permissive();
+    s.collision.obstacle_margin_m = 0.0;
+    let t = crate::planning::plan_with(&sc, &s, Method::M2);
+    assert!(
+        t.candidates[0].verdict.passed(),
+        "{:?}",
+        t.candidates[0].verdict
+    );
+    s.collision.obstacle_margin_m = 0.5;
+    let t = crate::planning::plan_with(&sc, &s, Method::M2);
+    let w = t.candidates[0]
+        .collision
+        .as_ref()
+        .unwrap()
+        .worst
+        .clone()
+        .unwrap();
+    assert_eq!(t.candidates[0].verdict.stage(), Some(StageId::Collision));
+    assert_eq!(w.b, "obstacle:near", "{w:?}");
+    assert!((w.required - 0.5).abs() < 1e-12);
+    s.collision.obstacle_margin_m = 0.6;
+    assert!(
+        s.validate("settings").is_err(),
+        "a margin of 0.6 m is out of range"
+    );
+}
+
+#[test]
+fn bad_obstacles_exit_2_naming_the_obstacle_and_field() {
+    let flat = |_: usize| 0.15;
+    for (obs, needle) in [
+        (
+            serde_json::json!([{"id": "a", "shape": "box", "pose": {"position": [0, 0, 0], "quaternion_xyzw": [0, 0, 0, 1]}}]),
+            "obstacles[0].size_m",
+        ),
+        (
+            serde_json::json!([{"id": "a", "shape": "blob", "pose": {"position": [0, 0, 0], "quaternion_xyzw": [0, 0, 0, 1]}}]),
+            "obstacles[0].shape",
+        ),
+        (
+            serde_json::json!([{"id": "a", "shape": "sphere", "radius_m": -1.0, "pose": {"position": [0, 0, 0], "quaternion_xyzw": [0, 0, 0, 1]}}]),
+            "obstacles[0].radius_m",
+        ),
+        (
+            serde_json::json!([{"id": "a", "shape": "sphere", "radius_m": 0.1, "pose": {"position": [0, 0, 0], "quaternion_xyzw": [0, 0, 0, 1]}},
+                            {"id": "a", "shape": "sphere", "radius_m": 0.1, "pose": {"position": [0, 0, 0], "quaternion_xyzw": [0, 0, 0, 1]}}]),
+            "obstacles[1].id",
+        ),
+        (
+            serde_json::json!([{"id": "m", "shape": "mesh", "path": "nope.stl", "pose": {"position": [0, 0, 0], "quaternion_xyzw": [0, 0, 0, 1]}}]),
+            "obstacles[0].path",
+        ),
+        (
+            serde_json::json!([{"id": "a", "shape": "sphere", "radius_m": 0.1, "pose": {"position": [0, 0, 0], "quaternion_xyzw": [0, 0, 2, 1]}}]),
+            "obstacles[0].pose",
+        ),
+    ] {
+        let e = with_obstacles(scene_with(flat, None), obs).unwrap_err();
+        assert!(e.contains(needle), "{needle}: {e}");
+    }
+    // Obstacles need schema 3.
+    let mut sc = scene_with(flat, None);
+    sc.file.schema_version = 2;
+    let e = with_obstacles(
+        sc,
+        serde_json::json!([{"id": "a", "shape": "sphere", "radius_m": 0.1, "pose": {"position": [0, 0, 0], "quaternion_xyzw": [0, 0, 0, 1]}}]),
+    )
+    .unwrap_err();
+    assert!(e.contains("schema_version 3"), "{e}");
 }

@@ -293,9 +293,9 @@ fn the_execution_model_fails_where_it_should() {
 }
 
 #[test]
-fn synthetic_scenes_are_schema_2_and_version_1_still_reads() {
+fn synthetic_scenes_are_schema_3_and_version_1_still_reads() {
     let f = physv2a_core::scene::synth::generate("book", 1).unwrap();
-    assert_eq!(f.schema_version, 2);
+    assert_eq!(f.schema_version, 3);
     assert!(f.object.is_some());
     assert!(f.task.target.as_ref().unwrap().region.is_some());
     let text = serde_json::to_string(&f).unwrap();

@@ -20,6 +20,8 @@ pub const MAX_URDF_ELEMENTS: usize = 10_000;
 pub const MAX_FRAMES: usize = 100_000;
 /// Grasp candidates in a scene.
 pub const MAX_GRASPS: usize = 10_000;
+/// Obstacles in one scene.
+pub const MAX_OBSTACLES: usize = 10_000;
 /// Frames × grasps of a scene (the gate evaluates every grasp at every frame, about 4 µs of
 /// CPU each: the largest allowed scene takes about 20 s on two cores).
 pub const MAX_CANDIDATE_WAYPOINTS: usize = 10_000_000;

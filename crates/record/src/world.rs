@@ -217,6 +217,7 @@ pub(crate) fn log_world(
             )?;
         }
     }
+    log_obstacles(rec, t)?;
     // The robot follows the executed (refined, when the method refines) joints; with nothing
     // executed it stands at the run's IK home on every frame.
     if let Some(r) = robot {
@@ -262,6 +263,64 @@ pub(crate) fn ellipsoid_columns(
         .with_colors(vec![color; ellipsoids.len()])
         .columns_of_unit_batches()?,
     )
+}
+
+/// The scene's obstacles, static, under `world/obstacles/<id>` (ids escaped as path parts).
+fn log_obstacles(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStreamResult<()> {
+    let color = Color::from_unmultiplied_rgba(150, 120, 90, 200);
+    for o in &t.obstacles {
+        let path = rerun::EntityPath::new(vec![
+            "world".into(),
+            "obstacles".into(),
+            rerun::EntityPathPart::new(o.id.as_str()),
+        ]);
+        rec.log_static(path.clone(), &pose_transform(&pose_of(&o.pose)))?;
+        let label = format!("obstacle:{} ({})", o.id, o.shape);
+        let r = o.radius_m.unwrap_or(0.0) as f32;
+        let l = o.length_m.unwrap_or(0.0) as f32;
+        match o.shape.as_str() {
+            "box" => rec.log_static(
+                path,
+                &Boxes3D::from_sizes([p3(&o.size_m.unwrap_or_default())])
+                    .with_colors([color])
+                    .with_fill_mode(rerun::FillMode::Solid)
+                    .with_labels([label]),
+            )?,
+            "sphere" => rec.log_static(
+                path,
+                &Ellipsoids3D::from_radii([r])
+                    .with_colors([color])
+                    .with_fill_mode(rerun::FillMode::Solid)
+                    .with_labels([label]),
+            )?,
+            "cylinder" => rec.log_static(
+                path,
+                &rerun::Cylinders3D::from_lengths_and_radii([l], [r])
+                    .with_colors([color])
+                    .with_fill_mode(rerun::FillMode::Solid)
+                    .with_labels([label]),
+            )?,
+            "capsule" => rec.log_static(
+                path,
+                &rerun::Capsules3D::from_lengths_and_radii([l], [r])
+                    .with_translations([[0.0, 0.0, -0.5 * l]])
+                    .with_colors([color])
+                    .with_fill_mode(rerun::FillMode::Solid)
+                    .with_labels([label]),
+            )?,
+            _ => {
+                if let Some((v, f)) = &o.hull {
+                    rec.log_static(
+                        path,
+                        &rerun::Mesh3D::new(v.iter().map(|p| p3(p)))
+                            .with_triangle_indices(f.iter().copied())
+                            .with_albedo_factor(color.0),
+                    )?;
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// `world/robot/links/<link>` (link names are escaped as entity path parts).

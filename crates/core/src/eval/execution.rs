@@ -340,6 +340,7 @@ pub fn execute(
         .map(|cc| {
             let setup = robot::collision::CollisionSetup {
                 self_margin: 0.0,
+                obstacle_margin: 0.0,
                 ..cc.setup.clone()
             };
             (cc, setup)
@@ -428,6 +429,7 @@ pub fn execute(
                     robot::collision::Party::Body(i) => cc.labels[i].clone(),
                     robot::collision::Party::Object => "object".into(),
                     robot::collision::Party::Table => "table".into(),
+                    robot::collision::Party::Obstacle(k) => setup.obstacles[k].label(),
                 };
                 return Outcome::fail(
                     true,

@@ -150,7 +150,8 @@ impl CollisionContext {
             table_z,
             c.self_margin_m,
             c.table_margin_m,
-        );
+        )
+        .with_obstacles(scene.obstacles.clone(), c.obstacle_margin_m);
         let pos: Vec<_> = scene.object.iter().map(|p| p.pos).collect();
         let split = crate::scene::phases::split(&pos, &scene.times, scene.file.task.phase_frames);
         let sinks = scene
@@ -223,7 +224,7 @@ impl CollisionContext {
             Party::Body(i) => Some(super::candidate::pose_row(
                 &probe.gdata.body_frame(&self.geometry, i),
             )),
-            Party::Object | Party::Table => None,
+            Party::Object | Party::Table | Party::Obstacle(_) => None,
         };
         [pose(c.a), pose(c.b)]
     }
@@ -233,6 +234,7 @@ impl CollisionContext {
             Party::Body(i) => self.labels[i].clone(),
             Party::Object => "object".into(),
             Party::Table => "table".into(),
+            Party::Obstacle(k) => self.setup.obstacles[k].label(),
         }
     }
 

@@ -294,6 +294,11 @@ impl Planner<'_> {
             refinement: None,
             metrics: None,
             bodies: None,
+            obstacles: scene
+                .obstacles
+                .iter()
+                .map(trace::ObstacleTrace::of)
+                .collect(),
         })
     }
 

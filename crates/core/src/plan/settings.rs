@@ -343,6 +343,9 @@ pub struct CollisionSettings {
     pub table_margin_m: f64,
     /// Distance robot bodies must keep from each other and from the held object (m).
     pub self_margin_m: f64,
+    /// Distance every moving body and the held object must keep from the scene's obstacles
+    /// (m).
+    pub obstacle_margin_m: f64,
     /// Link pairs never checked, replacing the computed default/always/never list (adjacent
     /// links are never checked whatever this says); `None` uses the computed list.
     pub disabled_pairs: Option<Vec<[String; 2]>>,
@@ -353,6 +356,7 @@ impl Default for CollisionSettings {
         Self {
             table_margin_m: 0.01,
             self_margin_m: 0.005,
+            obstacle_margin_m: 0.01,
             disabled_pairs: None,
         }
     }
@@ -569,6 +573,12 @@ impl Settings {
         within(
             "collision.self_margin_m",
             self.collision.self_margin_m,
+            0.0,
+            0.5,
+        )?;
+        within(
+            "collision.obstacle_margin_m",
+            self.collision.obstacle_margin_m,
             0.0,
             0.5,
         )?;

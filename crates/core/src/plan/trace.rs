@@ -203,6 +203,56 @@ pub struct Trace {
     /// is on and the robot has geometry (what the recorder draws; nothing recomputes them).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bodies: Option<BodyTrack>,
+    /// The scene's obstacles as the `collision` stage saw them (what the recorder draws).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<ObstacleTrace>,
+}
+
+/// One obstacle of the scene, for drawing: its shape in its own frame and its pose.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObstacleTrace {
+    /// The scene's id.
+    pub id: String,
+    /// `box`, `cylinder`, `sphere`, `capsule` or `mesh`.
+    pub shape: String,
+    /// `base_from_obstacle` as `[x, y, z, qx, qy, qz, qw]`.
+    pub pose: [f64; 7],
+    /// Box extents (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size_m: Option<[f64; 3]>,
+    /// Radius (m) of a cylinder, capsule or sphere.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_m: Option<f64>,
+    /// Length (m) of a cylinder or a capsule's cylindrical part, along z.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub length_m: Option<f64>,
+    /// A mesh's convex hull (the shape checked): vertices and triangles, obstacle frame.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hull: Option<crate::robot::collision::HullTriangles>,
+}
+
+impl ObstacleTrace {
+    /// The trace's view of a placed obstacle.
+    pub fn of(o: &crate::robot::collision::Obstacle) -> Self {
+        use crate::robot::collision::Geometry as G;
+        let (size_m, radius_m, length_m) = match &o.geometry {
+            G::Box { size } => (Some(*size), None, None),
+            G::Sphere { radius } => (None, Some(*radius), None),
+            G::Cylinder { radius, length } | G::Capsule { radius, length } => {
+                (None, Some(*radius), Some(*length))
+            }
+            G::Mesh { .. } => (None, None, None),
+        };
+        Self {
+            id: o.id.clone(),
+            shape: o.geometry.kind().into(),
+            pose: o.pose.to_row(),
+            size_m,
+            radius_m,
+            length_m,
+            hull: o.hull_triangles(),
+        }
+    }
 }
 
 /// The collision bodies' frames along a joint trajectory.

@@ -5,10 +5,10 @@ use serde::{Deserialize, Serialize};
 
 /// The schema version this program writes. Version 1 (no object geometry, no target region)
 /// is still read; its task success falls back to `task.target.tolerance`.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// The schema versions this program reads.
-pub const READS_SCHEMA_VERSIONS: [u32; 2] = [1, 2];
+pub const READS_SCHEMA_VERSIONS: [u32; 3] = [1, 2, 3];
 
 /// The shape of an object or a target region.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -201,4 +201,38 @@ pub struct SceneFile {
     /// Object geometry (schema 2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub object: Option<ObjectFile>,
+    /// Obstacles of the cell (schema 3): furniture, fixtures, walls.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<ObstacleFile>,
+}
+
+/// One obstacle (schema 3): a primitive or a mesh at a pose in the base frame. The fields a
+/// shape needs: `box` `size_m`; `cylinder` and `capsule` `radius_m`, `length_m` (along the
+/// obstacle's z; a capsule's length is its cylindrical part, as urdfdom's); `sphere`
+/// `radius_m`; `mesh` `path` (relative to the scene file) and an optional `scale`, used as its
+/// convex hull.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleFile {
+    /// Unique id, shown in reasons (`obstacle:<id>`), the recording and the panel.
+    pub id: String,
+    /// `box`, `cylinder`, `sphere`, `capsule` or `mesh`.
+    pub shape: String,
+    /// `base_from_obstacle`: the shape's centre and axes.
+    pub pose: PoseFile,
+    /// Box: full extents (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size_m: Option<[f64; 3]>,
+    /// Cylinder, capsule, sphere: radius (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_m: Option<f64>,
+    /// Cylinder, capsule: length along z (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub length_m: Option<f64>,
+    /// Mesh: STL, OBJ or COLLADA file, relative to the scene file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<String>,
+    /// Mesh: scale per axis (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<[f64; 3]>,
 }

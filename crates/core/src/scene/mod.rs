@@ -8,12 +8,13 @@ pub mod phases;
 pub mod synth;
 
 pub use file::{
-    GraspFile, ObjectFile, PoseFile, READS_SCHEMA_VERSIONS, RegionFile, RegionKind, RobotFile,
-    SCHEMA_VERSION, SceneFile, Shape, TargetFile, TaskFile, ToleranceFile, TrajectoryFrameFile,
+    GraspFile, ObjectFile, ObstacleFile, PoseFile, READS_SCHEMA_VERSIONS, RegionFile, RegionKind,
+    RobotFile, SCHEMA_VERSION, SceneFile, Shape, TargetFile, TaskFile, ToleranceFile,
+    TrajectoryFrameFile,
 };
 
 use crate::math::{Pose, quat};
-use crate::robot::collision::{GeometryModel, MeshSearch};
+use crate::robot::collision::{GeometryModel, MeshSearch, Obstacle};
 use crate::robot::{Model, Robot, RobotSpec, TipChoice};
 use crate::{Error, Result};
 
@@ -46,8 +47,163 @@ pub struct Scene {
     pub grasps: Vec<Grasp>,
     /// Target pose of the task (base frame), when given.
     pub target: Option<Pose>,
+    /// The cell's obstacles (schema 3), placed.
+    pub obstacles: Vec<Obstacle>,
     /// Warnings (e.g. quaternions normalised).
     pub warnings: Vec<String>,
+}
+
+/// The scene's obstacles, validated and placed: ids unique and non-empty, the fields each shape
+/// needs (sizes finite, in (0, 10] m), meshes found relative to the scene file (or the working
+/// directory for a scene given as text) and reduced to their convex hulls. Errors name
+/// `obstacles[i]` and the field.
+fn obstacles(file: &SceneFile, src: &str, warnings: &mut Vec<String>) -> Result<Vec<Obstacle>> {
+    use crate::robot::collision::Geometry;
+    if file.obstacles.is_empty() {
+        return Ok(Vec::new());
+    }
+    if file.schema_version < 3 {
+        return Err(err(
+            src,
+            "obstacles",
+            format!(
+                "needs schema_version 3 (the file says {})",
+                file.schema_version
+            ),
+        ));
+    }
+    if file.obstacles.len() > crate::limits::MAX_OBSTACLES {
+        return Err(err(
+            src,
+            "obstacles",
+            format!(
+                "has {} obstacles, more than the limit of {}",
+                file.obstacles.len(),
+                crate::limits::MAX_OBSTACLES
+            ),
+        ));
+    }
+    let base = {
+        let p = std::path::Path::new(src);
+        p.is_file()
+            .then(|| p.parent().map(std::path::Path::to_path_buf))
+            .flatten()
+    };
+    let mut out = Vec::with_capacity(file.obstacles.len());
+    let mut seen = std::collections::HashSet::new();
+    for (i, o) in file.obstacles.iter().enumerate() {
+        let f = |field: &str| format!("obstacles[{i}].{field}");
+        if o.id.trim().is_empty() {
+            return Err(err(src, &f("id"), "is empty"));
+        }
+        if !seen.insert(o.id.as_str()) {
+            return Err(err(src, &f("id"), format!("\"{}\" is used twice", o.id)));
+        }
+        let len = |field: &str, v: Option<f64>| -> Result<f64> {
+            match v {
+                Some(x) if x.is_finite() && x > 0.0 && x <= 10.0 => Ok(x),
+                Some(x) => Err(err(
+                    src,
+                    &f(field),
+                    format!("{x} is not a size in (0, 10] m"),
+                )),
+                None => Err(err(
+                    src,
+                    &f(field),
+                    format!("is required for a {}", o.shape),
+                )),
+            }
+        };
+        let pose = pose_from_file(&o.pose, src, &f("pose"), warnings)?;
+        let mut hull = None;
+        let geometry = match o.shape.as_str() {
+            "box" => {
+                let s = o
+                    .size_m
+                    .ok_or_else(|| err(src, &f("size_m"), "is required for a box"))?;
+                for (k, v) in s.iter().enumerate() {
+                    len(&format!("size_m[{k}]"), Some(*v))?;
+                }
+                Geometry::Box { size: s }
+            }
+            "sphere" => Geometry::Sphere {
+                radius: len("radius_m", o.radius_m)?,
+            },
+            "cylinder" => Geometry::Cylinder {
+                radius: len("radius_m", o.radius_m)?,
+                length: len("length_m", o.length_m)?,
+            },
+            "capsule" => Geometry::Capsule {
+                radius: len("radius_m", o.radius_m)?,
+                length: len("length_m", o.length_m)?,
+            },
+            "mesh" => {
+                let path = o
+                    .path
+                    .as_deref()
+                    .ok_or_else(|| err(src, &f("path"), "is required for a mesh"))?;
+                let scale = o.scale.unwrap_or([1.0; 3]);
+                if let Some(k) = scale.iter().position(|s| !(s.is_finite() && *s > 0.0)) {
+                    return Err(err(
+                        src,
+                        &f(&format!("scale[{k}]")),
+                        format!("{} is not a scale > 0", scale[k]),
+                    ));
+                }
+                let search = crate::robot::collision::MeshSearch::default();
+                match crate::robot::collision::mesh::load_hull(
+                    path,
+                    base.as_deref(),
+                    &search,
+                    scale,
+                ) {
+                    Ok((resolved, h)) => {
+                        let n = h.points().len();
+                        hull = Some(h);
+                        Geometry::Mesh {
+                            filename: path.to_owned(),
+                            resolved: resolved.display().to_string(),
+                            scale,
+                            hull_vertices: n,
+                        }
+                    }
+                    Err(e) => {
+                        let why = match e {
+                            crate::robot::collision::mesh::MeshError::Missing(tried) => format!(
+                                "\"{path}\" not found (tried {})",
+                                tried
+                                    .iter()
+                                    .map(|p| p.display().to_string())
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            ),
+                            crate::robot::collision::mesh::MeshError::Unreadable(p, e)
+                            | crate::robot::collision::mesh::MeshError::Degenerate(p, e) => {
+                                format!("\"{}\": {e}", p.display())
+                            }
+                        };
+                        return Err(err(
+                            src,
+                            &f("path"),
+                            format!("obstacle \"{}\": {why}", o.id),
+                        ));
+                    }
+                }
+            }
+            other => {
+                return Err(err(
+                    src,
+                    &f("shape"),
+                    format!("\"{other}\" is not one of box, cylinder, sphere, capsule, mesh"),
+                ));
+            }
+        };
+        out.push(
+            Obstacle::new(o.id.clone(), geometry, pose, hull)
+                .ok_or_else(|| err(src, &f("path"), "the mesh has no convex hull"))?,
+        );
+    }
+    Ok(out)
 }
 
 /// Quaternions within this distance of unit length are normalised with a warning; beyond, the
@@ -340,6 +496,7 @@ impl Scene {
         if let Some(o) = &file.robot.tcp_offset {
             pose_from_file(o, src, "robot.tcp_offset", &mut warnings)?;
         }
+        let obstacles = obstacles(&file, src, &mut warnings)?;
         let id = file.id.clone().unwrap_or_else(|| default_id.to_owned());
         Ok(Self {
             id,
@@ -348,6 +505,7 @@ impl Scene {
             object,
             grasps,
             target,
+            obstacles,
             warnings,
         })
     }

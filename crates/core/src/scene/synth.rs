@@ -301,6 +301,7 @@ pub fn generate_for(task: &str, seed: u64, robot: &SynthRobot) -> Option<SceneFi
         robot: robot.file.clone(),
         table_z: 0.0,
         object: Some(object),
+        obstacles: Vec::new(),
         trajectory,
         grasps,
         task: TaskFile {

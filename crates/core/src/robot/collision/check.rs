@@ -24,6 +24,8 @@ pub enum Party {
     Object,
     /// The table plane.
     Table,
+    /// A scene obstacle (index into [`CollisionSetup::obstacles`]).
+    Obstacle(usize),
 }
 
 /// The object held by the gripper, attached rigidly to the TCP.
@@ -78,6 +80,12 @@ pub struct CollisionSetup {
     pub self_margin: f64,
     /// Required distance from the table (m).
     pub table_margin: f64,
+    /// The scene's obstacles, checked against every moving body and the held object.
+    pub obstacles: Vec<super::Obstacle>,
+    /// Required distance from an obstacle (m).
+    pub obstacle_margin: f64,
+    /// Bodies checked against the obstacles: every body that moves.
+    pub obstacle_bodies: Vec<usize>,
 }
 
 impl CollisionSetup {
@@ -126,7 +134,19 @@ impl CollisionSetup {
             table_z,
             self_margin,
             table_margin,
+            obstacles: Vec::new(),
+            obstacle_margin: 0.0,
+            obstacle_bodies: (0..bodies.len())
+                .filter(|&i| bodies[i].after_joint.is_some())
+                .collect(),
         }
+    }
+
+    /// This setup with `obstacles`, each kept `margin` from.
+    pub fn with_obstacles(mut self, obstacles: Vec<super::Obstacle>, margin: f64) -> Self {
+        self.obstacles = obstacles;
+        self.obstacle_margin = margin;
+        self
     }
 }
 
@@ -318,6 +338,51 @@ pub fn closest(
                 required: m,
             },
         );
+    }
+    // Obstacles against every moving body and the held object (bounding spheres first).
+    let om = setup.obstacle_margin;
+    for (k, ob) in setup.obstacles.iter().enumerate() {
+        for &i in &setup.obstacle_bodies {
+            let b = &bodies[i];
+            let lb = (gdata.centers[i] - ob.bound_center).norm() - b.bound_radius - ob.bound_radius;
+            if lb - om >= best_c {
+                continue;
+            }
+            let s = separation(
+                &b.core,
+                b.radius,
+                &gdata.cores[i],
+                &ob.core,
+                ob.radius,
+                &ob.core_pose,
+            );
+            offer(
+                &mut best,
+                &mut best_c,
+                Closest {
+                    a: Party::Body(i),
+                    b: Party::Obstacle(k),
+                    separation: s,
+                    required: om,
+                },
+            );
+        }
+        if let (Some(o), Some(op)) = (object, &object_pose) {
+            let lb = (op.pos - ob.bound_center).norm() - o.bound_radius - ob.bound_radius;
+            if lb - om < best_c {
+                let s = separation(&o.core, 0.0, op, &ob.core, ob.radius, &ob.core_pose);
+                offer(
+                    &mut best,
+                    &mut best_c,
+                    Closest {
+                        a: Party::Object,
+                        b: Party::Obstacle(k),
+                        separation: s,
+                        required: om,
+                    },
+                );
+            }
+        }
     }
     // The held object against the arm.
     if let (Some(o), Some(op)) = (object, &object_pose) {

@@ -15,6 +15,7 @@ pub mod check;
 mod data;
 pub mod distance;
 pub mod mesh;
+mod obstacle;
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -30,6 +31,7 @@ pub use check::{
 pub use data::GeometryData;
 pub use distance::Separation;
 pub use mesh::MeshSearch;
+pub use obstacle::Obstacle;
 
 use super::model::Model;
 use crate::math::Pose;
