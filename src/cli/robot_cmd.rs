@@ -51,6 +51,9 @@ pub(crate) enum RobotCmd {
         /// Table plane height (m).
         #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
         table_z: f64,
+        /// Also the obstacles of this scene file (pairs `b` = `obstacle:<id>`).
+        #[arg(long)]
+        scene: Option<std::path::PathBuf>,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -143,10 +146,15 @@ pub(crate) fn run(cmd: RobotCmd, search: &MeshSearch) -> Result<()> {
             robot: r,
             q,
             table_z,
+            scene,
             json,
         } => {
             let (model, geometry) = r.with_geometry(search)?;
-            collide(&model, &geometry, &q, table_z, json)
+            let obstacles = match scene {
+                Some(p) => physv2a_core::scene::Scene::load(&p)?.obstacles,
+                None => Vec::new(),
+            };
+            collide(&model, &geometry, &q, table_z, obstacles, json)
         }
         RobotCmd::Fk { robot: r, q, json } => {
             let model = r.model()?;
@@ -424,6 +432,7 @@ fn collide(
     geometry: &GeometryModel,
     q: &str,
     table_z: f64,
+    obstacles: Vec<physv2a_core::robot::collision::Obstacle>,
     json: bool,
 ) -> Result<()> {
     use physv2a_core::robot::collision::{CollisionSetup, all_distances};
@@ -432,7 +441,8 @@ fn collide(
     }
     let q = q_arg(model, q)?;
     let allowed = geometry.allowed_collisions();
-    let setup = CollisionSetup::new(model, geometry, allowed.checked_links(), table_z, 0.0, 0.0);
+    let setup = CollisionSetup::new(model, geometry, allowed.checked_links(), table_z, 0.0, 0.0)
+        .with_obstacles(obstacles, 0.0);
     let d = all_distances(model, geometry, &setup, &q);
     if json {
         let frames = physv2a_core::robot::collision::body_frames(model, geometry, &q);

@@ -571,10 +571,49 @@ fn obstacles_reject_what_passes_through_them_and_name_themselves() {
     // The recording draws it where the stage saw it.
     let dir = tempfile::tempdir().unwrap();
     let rrd = dir.path().join("board.rrd");
-    physv2a_record::save_rrd(&t, None, &rrd, "board").unwrap();
+    let ctx = physv2a_core::plan::PlanContext::load(
+        &sc,
+        std::path::Path::new("."),
+        "collision.json",
+        &permissive(),
+        "settings",
+        &MeshSearch::from_env(),
+    )
+    .unwrap();
+    physv2a_record::save_rrd(&t, Some(ctx.robot()), &rrd, "board").unwrap();
     let stats = crate::record::decode(&rrd);
     let e = &stats["/world/obstacles/board"];
-    assert!(e.archetypes.contains("Boxes3D") && e.archetypes.contains("Transform3D"), "{e:?}");
+    assert!(
+        e.archetypes.contains("Boxes3D") && e.archetypes.contains("Transform3D"),
+        "{e:?}"
+    );
+    // The rejected candidate's offending obstacle is drawn in red at its failing frame.
+    let side = if w.b == "obstacle:board" { "b" } else { "a" };
+    let e = &stats[format!("/world/collision/rejected/0/{side}").as_str()];
+    assert!(e.archetypes.contains("Boxes3D"), "{e:?}");
+    // `robot collide --scene` lists the obstacle pairs.
+    let scene_path = dir.path().join("board.json");
+    std::fs::write(&scene_path, serde_json::to_string(&sc.file).unwrap()).unwrap();
+    let (code, out, err) = run(&[
+        "robot",
+        "collide",
+        "rm75",
+        "--q",
+        "0,0.5,0,1.2,0,0.8,0",
+        "--scene",
+        scene_path.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(
+        v["pairs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|p| p["b"] == "obstacle:board"),
+        "{out}"
+    );
     // The same board far away is clear; a sphere, cylinder and capsule are read too.
     let far = serde_json::json!([
         {"id": "b", "shape": "box", "size_m": [0.1, 0.1, 0.1],

@@ -199,6 +199,22 @@ fn log_rejected(
         rec.set_time_sequence("frame", w.frame as i64);
         let r = (|| {
             // The bodies' frames at the failing waypoint come with the trace's witness.
+            // An offending obstacle: drawn in red where it stands.
+            for (side, name) in [("a", &w.a), ("b", &w.b)] {
+                let Some(o) = name
+                    .strip_prefix("obstacle:")
+                    .and_then(|id| t.obstacles.iter().find(|o| o.id == id))
+                else {
+                    continue;
+                };
+                super::world::log_obstacle(
+                    rec,
+                    &rerun::EntityPath::from(format!("{base}/{side}")),
+                    o,
+                    red,
+                    false,
+                )?;
+            }
             for (side, name, pose) in [("a", &w.a, &w.pose_a), ("b", &w.b, &w.pose_b)] {
                 let (Some(i), Some(pose)) = (labels.iter().position(|l| l == name), pose) else {
                     continue;

@@ -462,6 +462,22 @@ pub fn all_distances(
             ),
         });
     }
+    for ob in &setup.obstacles {
+        for &i in &setup.obstacle_bodies {
+            out.push(PairDistance {
+                a: labels[i].clone(),
+                b: ob.label(),
+                separation: separation(
+                    &bodies[i].core,
+                    bodies[i].radius,
+                    &gdata.cores[i],
+                    &ob.core,
+                    ob.radius,
+                    &ob.core_pose,
+                ),
+            });
+        }
+    }
     out.sort_by(|x, y| x.separation.distance.total_cmp(&y.separation.distance));
     out
 }
