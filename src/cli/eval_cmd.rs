@@ -21,7 +21,7 @@ pub(crate) struct EvalArgs {
     #[arg(long, default_value = "rm75", conflicts_with = "scenes")]
     robot: String,
     #[command(flatten)]
-    tool: super::common::ToolArgs,
+    tool: super::tool::ToolArgs,
     /// Trials per task.
     #[arg(long, default_value_t = 20)]
     trials: usize,

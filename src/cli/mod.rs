@@ -16,6 +16,7 @@ mod run_cmd;
 mod scene_cmd;
 mod session_cmd;
 mod smask_cmd;
+mod tool;
 
 use std::process::ExitCode;
 

@@ -17,7 +17,7 @@ pub(crate) enum QgmmCmd {
         #[arg(long)]
         robot: String,
         #[command(flatten)]
-        tool: super::common::ToolArgs,
+        tool: super::tool::ToolArgs,
         /// Table-filtered training poses (10 % more, at least 1,000, are drawn and held out
         /// for the threshold τ).
         #[arg(long, default_value_t = 200_000)]

@@ -88,7 +88,7 @@ pub(crate) struct RobotArg {
     /// Shipped robot name (rm75, panda) or URDF path.
     robot: String,
     #[command(flatten)]
-    tool: super::common::ToolArgs,
+    tool: super::tool::ToolArgs,
     /// Drop the TCP offset of the default tip.
     #[arg(long, conflicts_with = "tcp_offset")]
     no_tcp: bool,

@@ -32,7 +32,7 @@ pub(crate) enum SceneCmd {
         #[arg(long, default_value = "rm75")]
         robot: String,
         #[command(flatten)]
-        tool: super::common::ToolArgs,
+        tool: super::tool::ToolArgs,
         /// Seed.
         #[arg(long, default_value_t = 0)]
         seed: u64,

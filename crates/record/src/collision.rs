@@ -6,92 +6,13 @@
 //! and the distance it must keep (`collision/series/{distance_m, required_m}`).
 
 use rerun::{
-    Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, LineStrips3D, Mesh3D, Points3D,
-    Quaternion, RecordingStream, Scalars, TimeColumn, Transform3D,
+    Color, LineStrips3D, Points3D, Quaternion, RecordingStream, Scalars, TimeColumn, Transform3D,
 };
 
-use physv2a_core::math::{Pose, quat};
+use super::shapes::{f3, log_shape, pose_transform, quat_of};
 use physv2a_core::plan::candidate::row_pose;
 use physv2a_core::plan::{StageId, Trace};
 use physv2a_core::robot::RobotView;
-use physv2a_core::robot::collision::{Body, Geometry};
-
-fn f3(v: &[f64]) -> [f32; 3] {
-    [v[0] as f32, v[1] as f32, v[2] as f32]
-}
-
-fn quat_of(p: &Pose) -> Quaternion {
-    Quaternion::from_xyzw(quat::canonical_w_positive(quat::from_rotation(&p.rot)).map(|v| v as f32))
-}
-
-/// Logs the body's shape (static, in its own frame) at `path`, unlabelled and filled (the
-/// robot's drawing where a link has no visual).
-pub(crate) fn log_body_shape(
-    rec: &RecordingStream,
-    path: &rerun::EntityPath,
-    b: &Body,
-    label: &str,
-    color: Color,
-) -> rerun::RecordingStreamResult<()> {
-    log_shape(rec, path.clone(), b, label, color, false)
-}
-
-/// Logs the body's shape (static, in its own frame) at `path`.
-fn log_shape(
-    rec: &RecordingStream,
-    path: impl Into<rerun::EntityPath>,
-    b: &Body,
-    label: &str,
-    color: Color,
-    show_label: bool,
-) -> rerun::RecordingStreamResult<()> {
-    match &b.geometry {
-        Geometry::Sphere { radius } => rec.log_static(
-            path,
-            &Ellipsoids3D::from_radii([*radius as f32])
-                .with_colors([color])
-                .with_labels([label])
-                .with_show_labels(show_label),
-        ),
-        Geometry::Capsule { radius, length } => rec.log_static(
-            path,
-            &Capsules3D::from_lengths_and_radii([*length as f32], [*radius as f32])
-                .with_translations([[0.0, 0.0, -0.5 * *length as f32]])
-                .with_colors([color])
-                .with_labels([label])
-                .with_show_labels(show_label),
-        ),
-        Geometry::Cylinder { radius, length } => rec.log_static(
-            path,
-            &Cylinders3D::from_lengths_and_radii([*length as f32], [*radius as f32])
-                .with_colors([color])
-                .with_labels([label])
-                .with_show_labels(show_label),
-        ),
-        Geometry::Box { size } => rec.log_static(
-            path,
-            &Boxes3D::from_sizes([f3(size)])
-                .with_colors([color])
-                .with_labels([label])
-                .with_show_labels(show_label),
-        ),
-        Geometry::Mesh { .. } => {
-            let Some((v, f)) = b.hull_triangles() else {
-                return Ok(());
-            };
-            rec.log_static(
-                path,
-                &Mesh3D::new(v.iter().map(|p| f3(p)))
-                    .with_triangle_indices(f)
-                    .with_albedo_factor(color.0),
-            )
-        }
-    }
-}
-
-fn pose_transform(p: &Pose) -> Transform3D {
-    Transform3D::from_translation_rotation(f3(p.pos.as_slice()), quat_of(p))
-}
 
 /// Logs everything above for `t` (nothing when the stage did not run).
 pub(crate) fn log_collision(
@@ -207,7 +128,7 @@ fn log_rejected(
                 else {
                     continue;
                 };
-                super::world::log_obstacle(
+                super::shapes::log_obstacle(
                     rec,
                     &rerun::EntityPath::from(format!("{base}/{side}")),
                     o,

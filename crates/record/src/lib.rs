@@ -40,6 +40,7 @@ mod blueprint;
 mod collision;
 mod gate;
 mod refine;
+mod shapes;
 mod smask;
 mod world;
 

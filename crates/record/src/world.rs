@@ -274,56 +274,9 @@ fn log_obstacles(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStreamResu
             "obstacles".into(),
             rerun::EntityPathPart::new(o.id.as_str()),
         ]);
-        log_obstacle(rec, &path, o, color, true)?;
+        super::shapes::log_obstacle(rec, &path, o, color, true)?;
     }
     Ok(())
-}
-
-/// One obstacle at `path`: its pose and its shape, in `color`; `fixed` logs it static (the
-/// scene's), else at the current time (a rejection's highlight).
-pub(crate) fn log_obstacle(
-    rec: &RecordingStream,
-    path: &rerun::EntityPath,
-    o: &physv2a_core::plan::trace::ObstacleTrace,
-    color: Color,
-    fixed: bool,
-) -> rerun::RecordingStreamResult<()> {
-    let log = |a: &dyn rerun::AsComponents| {
-        if fixed {
-            rec.log_static(path.clone(), a)
-        } else {
-            rec.log(path.clone(), a)
-        }
-    };
-    log(&pose_transform(&pose_of(&o.pose)))?;
-    let label = format!("obstacle:{} ({})", o.id, o.shape);
-    let r = o.radius_m.unwrap_or(0.0) as f32;
-    let l = o.length_m.unwrap_or(0.0) as f32;
-    match o.shape.as_str() {
-        "box" => log(&Boxes3D::from_sizes([p3(&o.size_m.unwrap_or_default())])
-            .with_colors([color])
-            .with_fill_mode(rerun::FillMode::Solid)
-            .with_labels([label])),
-        "sphere" => log(&Ellipsoids3D::from_radii([r])
-            .with_colors([color])
-            .with_fill_mode(rerun::FillMode::Solid)
-            .with_labels([label])),
-        "cylinder" => log(&rerun::Cylinders3D::from_lengths_and_radii([l], [r])
-            .with_colors([color])
-            .with_fill_mode(rerun::FillMode::Solid)
-            .with_labels([label])),
-        "capsule" => log(&rerun::Capsules3D::from_lengths_and_radii([l], [r])
-            .with_translations([[0.0, 0.0, -0.5 * l]])
-            .with_colors([color])
-            .with_fill_mode(rerun::FillMode::Solid)
-            .with_labels([label])),
-        _ => match &o.hull {
-            Some((v, f)) => log(&rerun::Mesh3D::new(v.iter().map(|p| p3(p)))
-                .with_triangle_indices(f.iter().copied())
-                .with_albedo_factor(color.0)),
-            None => Ok(()),
-        },
-    }
 }
 
 /// `world/robot/links/<link>` (link names are escaped as entity path parts).
@@ -485,7 +438,7 @@ fn log_robot(
         }
         let path = child(&link_path(&b.link), format!("collision_{k}"));
         rec.log_static(path.clone(), &pose_transform(&b.origin))?;
-        super::collision::log_body_shape(rec, &path, b, label, rgba(VISUAL_GREY))?;
+        super::shapes::log_body_shape(rec, &path, b, label, rgba(VISUAL_GREY))?;
     }
     Ok(())
 }

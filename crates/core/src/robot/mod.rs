@@ -19,6 +19,7 @@ pub mod sequential;
 mod shipped;
 mod urdf;
 mod urdf_check;
+mod view;
 pub mod visual;
 
 pub use chain::{ChainLink, Inertial};
@@ -32,5 +33,6 @@ pub use metrics::{
 };
 pub use model::{Joint, JointKind, Model, OffChainJoint};
 pub use sequential::{SEQUENTIAL_MAX_ITERS, SeqOptions, SeqResult, WaypointStatus, solve_sequence};
-pub use shipped::{Robot, RobotSpec, RobotView, SHIPPED_NAMES, TipChoice};
+pub use shipped::{Robot, RobotSpec, SHIPPED_NAMES, TipChoice};
 pub use urdf::{ModelOptions, model_from_urdf, model_from_urdf_str};
+pub use view::RobotView;
