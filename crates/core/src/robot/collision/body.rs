@@ -100,6 +100,17 @@ pub(crate) enum Core {
 }
 
 impl Core {
+    /// A convex hull core as vertices and triangles (its own frame), for drawing.
+    pub(crate) fn hull_triangles(&self) -> Option<HullTriangles> {
+        match self {
+            Self::Convex(h) => {
+                let (v, f) = h.to_trimesh();
+                Some((v.iter().map(|p| [p.x, p.y, p.z]).collect(), f))
+            }
+            _ => None,
+        }
+    }
+
     /// The parry shape for iterative queries (`None` for points and segments, which are solved
     /// in closed form).
     pub(crate) fn shape(&self) -> Option<&dyn Shape> {
@@ -156,13 +167,7 @@ pub struct Body {
 impl Body {
     /// The convex hull of a mesh body as vertices and triangles (body frame), for drawing.
     pub fn hull_triangles(&self) -> Option<HullTriangles> {
-        match &self.core {
-            Core::Convex(h) => {
-                let (v, f) = h.to_trimesh();
-                Some((v.iter().map(|p| [p.x, p.y, p.z]).collect(), f))
-            }
-            _ => None,
-        }
+        self.core.hull_triangles()
     }
 
     /// A label naming the body: `link`, or `link[k]` when the link has several bodies.

@@ -61,12 +61,6 @@ impl Obstacle {
 
     /// A mesh obstacle's hull as vertices and triangles (obstacle frame), for drawing.
     pub fn hull_triangles(&self) -> Option<HullTriangles> {
-        match &self.core {
-            Core::Convex(h) => {
-                let (v, f) = h.to_trimesh();
-                Some((v.iter().map(|p| [p.x, p.y, p.z]).collect(), f))
-            }
-            _ => None,
-        }
+        self.core.hull_triangles()
     }
 }
