@@ -710,3 +710,49 @@ fn bad_obstacles_exit_2_naming_the_obstacle_and_field() {
     .unwrap_err();
     assert!(e.contains("schema_version 3"), "{e}");
 }
+
+#[test]
+fn a_concave_mesh_obstacle_decomposes_into_convex_parts() {
+    // A U-shaped channel the object is carried through: its convex hull fills the channel and
+    // blocks the path; its convex decomposition (VHACD) keeps the floor and the walls apart and
+    // lets it through.
+    let flat = |_: usize| 0.15;
+    let mesh = format!(
+        "{}/tests/it/fixtures/u_channel.obj",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let obstacle = |decompose: bool| {
+        serde_json::json!([{
+            "id": "channel", "shape": "mesh", "path": mesh, "decompose": decompose,
+            "pose": {"position": [0, 0, 0], "quaternion_xyzw": [0, 0, 0, 1]}
+        }])
+    };
+    let hull = with_obstacles(scene_with(flat, None), obstacle(false)).unwrap();
+    assert_eq!(hull.obstacles.len(), 1);
+    let t = crate::planning::plan_with(&hull, &permissive(), Method::M2);
+    let w = t.candidates[0]
+        .collision
+        .as_ref()
+        .unwrap()
+        .worst
+        .clone()
+        .unwrap();
+    assert_eq!(t.candidates[0].verdict.stage(), Some(StageId::Collision));
+    assert!(
+        w.b == "obstacle:channel" || w.a == "obstacle:channel",
+        "{w:?}"
+    );
+    let parts = with_obstacles(scene_with(flat, None), obstacle(true)).unwrap();
+    assert!(
+        parts.obstacles.len() >= 3,
+        "{} parts",
+        parts.obstacles.len()
+    );
+    assert!(parts.obstacles.iter().all(|o| o.id.starts_with("channel#")));
+    let t = crate::planning::plan_with(&parts, &permissive(), Method::M2);
+    assert!(
+        t.candidates[0].verdict.passed(),
+        "{:?}",
+        t.candidates[0].verdict
+    );
+}

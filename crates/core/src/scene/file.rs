@@ -235,4 +235,9 @@ pub struct ObstacleFile {
     /// Mesh: scale per axis (default 1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scale: Option<[f64; 3]>,
+    /// Mesh: decompose it into convex parts (parry's VHACD; for concave furniture such as a
+    /// shelf or a bowl) instead of taking its convex hull. The parts are the obstacles
+    /// `<id>#0`, `<id>#1`, ...
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decompose: Option<bool>,
 }

@@ -53,6 +53,34 @@ pub struct Scene {
     pub warnings: Vec<String>,
 }
 
+/// Convex parts of one decomposed mesh obstacle, at most.
+const MAX_PARTS: u32 = 64;
+
+/// A mesh obstacle that could not be read, naming the obstacle and the paths tried.
+fn mesh_err(
+    src: &str,
+    field: &str,
+    id: &str,
+    path: &str,
+    e: crate::robot::collision::mesh::MeshError,
+) -> Error {
+    use crate::robot::collision::mesh::MeshError;
+    let why = match e {
+        MeshError::Missing(tried) => format!(
+            "\"{path}\" not found (tried {})",
+            tried
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        MeshError::Unreadable(p, e) | MeshError::Degenerate(p, e) => {
+            format!("\"{}\": {e}", p.display())
+        }
+    };
+    err(src, field, format!("obstacle \"{id}\": {why}"))
+}
+
 /// The scene's obstacles, validated and placed: ids unique and non-empty, the fields each shape
 /// needs (sizes finite, in (0, 10] m), meshes found relative to the scene file (or the working
 /// directory for a scene given as text) and reduced to their convex hulls. Errors name
@@ -151,43 +179,43 @@ fn obstacles(file: &SceneFile, src: &str, warnings: &mut Vec<String>) -> Result<
                     ));
                 }
                 let search = crate::robot::collision::MeshSearch::default();
-                match crate::robot::collision::mesh::load_hull(
-                    path,
-                    base.as_deref(),
-                    &search,
-                    scale,
-                ) {
-                    Ok((resolved, h)) => {
-                        let n = h.points().len();
-                        hull = Some(h);
-                        Geometry::Mesh {
-                            filename: path.to_owned(),
-                            resolved: resolved.display().to_string(),
-                            scale,
-                            hull_vertices: n,
-                        }
-                    }
-                    Err(e) => {
-                        let why = match e {
-                            crate::robot::collision::mesh::MeshError::Missing(tried) => format!(
-                                "\"{path}\" not found (tried {})",
-                                tried
-                                    .iter()
-                                    .map(|p| p.display().to_string())
-                                    .collect::<Vec<_>>()
-                                    .join(", ")
-                            ),
-                            crate::robot::collision::mesh::MeshError::Unreadable(p, e)
-                            | crate::robot::collision::mesh::MeshError::Degenerate(p, e) => {
-                                format!("\"{}\": {e}", p.display())
-                            }
-                        };
+                if o.decompose == Some(true) {
+                    use crate::robot::collision::mesh;
+                    let (resolved, (pts, tris)) =
+                        mesh::load_triangles(path, base.as_deref(), &search, scale)
+                            .map_err(|e| mesh_err(src, &f("path"), &o.id, path, e))?;
+                    let parts = mesh::convex_parts(&pts, &tris, MAX_PARTS);
+                    if parts.is_empty() {
                         return Err(err(
                             src,
                             &f("path"),
-                            format!("obstacle \"{}\": {why}", o.id),
+                            format!("obstacle \"{}\": the mesh has no convex part", o.id),
                         ));
                     }
+                    for (k, h) in parts.into_iter().enumerate() {
+                        let g = Geometry::Mesh {
+                            filename: path.to_owned(),
+                            resolved: resolved.display().to_string(),
+                            scale,
+                            hull_vertices: h.points().len(),
+                        };
+                        out.push(
+                            Obstacle::new(format!("{}#{k}", o.id), g, pose, Some(h))
+                                .ok_or_else(|| err(src, &f("path"), "a part has no hull"))?,
+                        );
+                    }
+                    continue;
+                }
+                let (resolved, h) =
+                    crate::robot::collision::mesh::load_hull(path, base.as_deref(), &search, scale)
+                        .map_err(|e| mesh_err(src, &f("path"), &o.id, path, e))?;
+                let n = h.points().len();
+                hull = Some(h);
+                Geometry::Mesh {
+                    filename: path.to_owned(),
+                    resolved: resolved.display().to_string(),
+                    scale,
+                    hull_vertices: n,
                 }
             }
             other => {

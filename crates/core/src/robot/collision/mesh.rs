@@ -105,6 +105,68 @@ pub(crate) fn read_mesh(
     Ok((path, scene))
 }
 
+/// A mesh's scaled vertices and its triangles (vertex indices).
+pub type TriangleSoup = (Vec<parry3d_f64::math::Vector>, Vec<[u32; 3]>);
+
+/// Loads a mesh file and scales its vertices: every triangle of every part, for a convex
+/// decomposition.
+pub fn load_triangles(
+    filename: &str,
+    urdf_dir: Option<&Path>,
+    search: &MeshSearch,
+    scale: [f64; 3],
+) -> Result<(PathBuf, TriangleSoup), MeshError> {
+    let (path, scene) = read_mesh(filename, urdf_dir, search)?;
+    let mut pts = Vec::new();
+    let mut tris = Vec::new();
+    for m in &scene.meshes {
+        let base = pts.len() as u32;
+        for v in &m.vertices {
+            let p = [
+                f64::from(v[0]) * scale[0],
+                f64::from(v[1]) * scale[1],
+                f64::from(v[2]) * scale[2],
+            ];
+            if !p.iter().all(|x| x.is_finite()) {
+                return Err(MeshError::Degenerate(path, "a vertex is not finite".into()));
+            }
+            pts.push(parry3d_f64::math::Vector::new(p[0], p[1], p[2]));
+        }
+        for f in &m.faces {
+            if f.iter().any(|&i| i as usize >= m.vertices.len()) {
+                return Err(MeshError::Degenerate(
+                    path,
+                    "a face is past the vertices".into(),
+                ));
+            }
+            tris.push([base + f[0], base + f[1], base + f[2]]);
+        }
+    }
+    if tris.is_empty() {
+        return Err(MeshError::Degenerate(path, "no triangles".into()));
+    }
+    Ok((path, (pts, tris)))
+}
+
+/// The convex parts of a (possibly concave) triangle mesh: parry's VHACD with its default
+/// parameters (concavity 0.01, voxel resolution 64) and at most `max_parts` parts.
+pub fn convex_parts(
+    pts: &[parry3d_f64::math::Vector],
+    tris: &[[u32; 3]],
+    max_parts: u32,
+) -> Vec<Arc<ConvexPolyhedron>> {
+    use parry3d_f64::transformation::vhacd::{VHACD, VHACDParameters};
+    let params = VHACDParameters {
+        max_convex_hulls: max_parts,
+        ..VHACDParameters::default()
+    };
+    VHACD::decompose(&params, pts, tris, false)
+        .compute_convex_hulls(4)
+        .iter()
+        .filter_map(|(h, _)| ConvexPolyhedron::from_convex_hull(h).map(Arc::new))
+        .collect()
+}
+
 /// Loads a mesh file, scales its vertices and takes their convex hull.
 pub fn load_hull(
     filename: &str,
