@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::collision::MeshSearch;
-use super::collision::mesh::{MeshError, read_mesh};
+use super::collision::mesh::read_mesh;
 use super::model::Model;
 use crate::math::Pose;
 
@@ -237,19 +237,7 @@ fn load(
     search: &MeshSearch,
     scale: [f64; 3],
 ) -> Result<TriMesh, String> {
-    let (path, scene) = read_mesh(filename, urdf_dir, search).map_err(|e| match e {
-        MeshError::Missing(tried) => format!(
-            "mesh \"{filename}\" not found (tried {})",
-            tried
-                .iter()
-                .map(|p| p.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-        MeshError::Unreadable(p, e) | MeshError::Degenerate(p, e) => {
-            format!("mesh \"{}\" could not be read: {e}", p.display())
-        }
-    })?;
+    let (path, scene) = read_mesh(filename, urdf_dir, search).map_err(|e| e.describe(filename))?;
     if !scale.iter().all(|s| s.is_finite() && *s != 0.0) {
         return Err(format!("mesh \"{filename}\" has scale {scale:?}"));
     }

@@ -64,20 +64,7 @@ fn mesh_err(
     path: &str,
     e: crate::robot::collision::mesh::MeshError,
 ) -> Error {
-    use crate::robot::collision::mesh::MeshError;
-    let why = match e {
-        MeshError::Missing(tried) => format!(
-            "\"{path}\" not found (tried {})",
-            tried
-                .iter()
-                .map(|p| p.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-        MeshError::Unreadable(p, e) | MeshError::Degenerate(p, e) => {
-            format!("\"{}\": {e}", p.display())
-        }
-    };
+    let why = e.describe(path);
     err(src, field, format!("obstacle \"{id}\": {why}"))
 }
 

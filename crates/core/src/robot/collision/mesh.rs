@@ -105,6 +105,26 @@ pub(crate) fn read_mesh(
     Ok((path, scene))
 }
 
+/// Appends `m`'s vertices, scaled, to `pts`; a non-finite one is an error.
+fn push_scaled(
+    pts: &mut Vec<parry3d_f64::math::Vector>,
+    m: &mesh_loader::Mesh,
+    scale: [f64; 3],
+) -> Result<(), String> {
+    for v in &m.vertices {
+        let p = [
+            f64::from(v[0]) * scale[0],
+            f64::from(v[1]) * scale[1],
+            f64::from(v[2]) * scale[2],
+        ];
+        if !p.iter().all(|x| x.is_finite()) {
+            return Err("a vertex is not finite".into());
+        }
+        pts.push(parry3d_f64::math::Vector::new(p[0], p[1], p[2]));
+    }
+    Ok(())
+}
+
 /// A mesh's scaled vertices and its triangles (vertex indices).
 pub type TriangleSoup = (Vec<parry3d_f64::math::Vector>, Vec<[u32; 3]>);
 
@@ -121,16 +141,8 @@ pub fn load_triangles(
     let mut tris = Vec::new();
     for m in &scene.meshes {
         let base = pts.len() as u32;
-        for v in &m.vertices {
-            let p = [
-                f64::from(v[0]) * scale[0],
-                f64::from(v[1]) * scale[1],
-                f64::from(v[2]) * scale[2],
-            ];
-            if !p.iter().all(|x| x.is_finite()) {
-                return Err(MeshError::Degenerate(path, "a vertex is not finite".into()));
-            }
-            pts.push(parry3d_f64::math::Vector::new(p[0], p[1], p[2]));
+        if let Err(why) = push_scaled(&mut pts, m, scale) {
+            return Err(MeshError::Degenerate(path, why));
         }
         for f in &m.faces {
             if f.iter().any(|&i| i as usize >= m.vertices.len()) {
@@ -177,16 +189,8 @@ pub fn load_hull(
     let (path, scene) = read_mesh(filename, urdf_dir, search)?;
     let mut pts = Vec::new();
     for m in &scene.meshes {
-        for v in &m.vertices {
-            let p = [
-                f64::from(v[0]) * scale[0],
-                f64::from(v[1]) * scale[1],
-                f64::from(v[2]) * scale[2],
-            ];
-            if !p.iter().all(|x| x.is_finite()) {
-                return Err(MeshError::Degenerate(path, "a vertex is not finite".into()));
-            }
-            pts.push(parry3d_f64::math::Vector::new(p[0], p[1], p[2]));
+        if let Err(why) = push_scaled(&mut pts, m, scale) {
+            return Err(MeshError::Degenerate(path, why));
         }
     }
     if pts.len() < 4 {
@@ -204,5 +208,24 @@ pub fn load_hull(
             path,
             "the vertices span no volume (flat or coincident)".into(),
         )),
+    }
+}
+
+impl MeshError {
+    /// The reason in words, for `filename` as the description gives it: the paths tried, or
+    /// what was wrong with the file found.
+    pub fn describe(&self, filename: &str) -> String {
+        match self {
+            Self::Missing(tried) => format!(
+                "mesh \"{filename}\" not found (tried {})",
+                tried
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            Self::Unreadable(p, e) => format!("mesh \"{}\" could not be read: {e}", p.display()),
+            Self::Degenerate(p, e) => format!("mesh \"{}\" is unusable: {e}", p.display()),
+        }
     }
 }
