@@ -62,7 +62,7 @@ fn mesh_err(
     field: &str,
     id: &str,
     path: &str,
-    e: crate::robot::collision::mesh::MeshError,
+    e: &crate::robot::collision::mesh::MeshError,
 ) -> Error {
     let why = e.describe(path);
     err(src, field, format!("obstacle \"{id}\": {why}"))
@@ -170,7 +170,7 @@ fn obstacles(file: &SceneFile, src: &str, warnings: &mut Vec<String>) -> Result<
                     use crate::robot::collision::mesh;
                     let (resolved, (pts, tris)) =
                         mesh::load_triangles(path, base.as_deref(), &search, scale)
-                            .map_err(|e| mesh_err(src, &f("path"), &o.id, path, e))?;
+                            .map_err(|e| mesh_err(src, &f("path"), &o.id, path, &e))?;
                     let parts = mesh::convex_parts(&pts, &tris, MAX_PARTS);
                     if parts.is_empty() {
                         return Err(err(
@@ -195,7 +195,7 @@ fn obstacles(file: &SceneFile, src: &str, warnings: &mut Vec<String>) -> Result<
                 }
                 let (resolved, h) =
                     crate::robot::collision::mesh::load_hull(path, base.as_deref(), &search, scale)
-                        .map_err(|e| mesh_err(src, &f("path"), &o.id, path, e))?;
+                        .map_err(|e| mesh_err(src, &f("path"), &o.id, path, &e))?;
                 let n = h.points().len();
                 hull = Some(h);
                 Geometry::Mesh {
