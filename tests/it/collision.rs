@@ -756,3 +756,50 @@ fn a_concave_mesh_obstacle_decomposes_into_convex_parts() {
         t.candidates[0].verdict
     );
 }
+
+#[test]
+fn a_session_pins_its_mesh_obstacles() {
+    // The session embeds the mesh's resolved path and its SHA-256; a changed mesh is refused.
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = dir.path().join("channel.obj");
+    std::fs::copy(
+        format!(
+            "{}/tests/it/fixtures/u_channel.obj",
+            env!("CARGO_MANIFEST_DIR")
+        ),
+        &mesh,
+    )
+    .unwrap();
+    let mut sc = scene_with(|_| 0.15, None);
+    sc.file.obstacles = serde_json::from_value(serde_json::json!([{
+        "id": "channel", "shape": "mesh", "path": "channel.obj",
+        "pose": {"position": [0, 0, 0], "quaternion_xyzw": [0, 0, 0, 1]}
+    }]))
+    .unwrap();
+    let scene_path = dir.path().join("scene.json");
+    std::fs::write(&scene_path, serde_json::to_string(&sc.file).unwrap()).unwrap();
+    let sc = Scene::load(&scene_path).unwrap();
+    let s = physv2a_core::session::Session::new(
+        &sc,
+        &Settings::default(),
+        Method::M2,
+        Default::default(),
+    );
+    let abs = std::fs::canonicalize(&mesh).unwrap().display().to_string();
+    assert_eq!(s.scene.obstacles[0].path.as_deref(), Some(abs.as_str()));
+    assert!(s.files_sha256.contains_key(&abs));
+    let text = serde_json::to_string(&s).unwrap();
+    // From anywhere: the embedded scene finds its mesh.
+    let (again, _) =
+        physv2a_core::session::Session::parse(&text, "elsewhere.session.json").unwrap();
+    Scene::from_file(again.scene, "elsewhere.session.json", "x").unwrap();
+    std::fs::write(
+        &mesh,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\n",
+    )
+    .unwrap();
+    let e = physv2a_core::session::Session::parse(&text, "s.session.json")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("files_sha256") && e.contains("changed"), "{e}");
+}

@@ -11,6 +11,10 @@
 //!   Sessions whose settings lack `collision_stage` (versions 1–2) replay with the stage off,
 //!   as they were recorded.
 //!
+//! A session whose scene has mesh obstacles embeds their paths resolved (absolute) and stores
+//! each file's SHA-256 (`files_sha256`): a replay with a changed or missing file is refused,
+//! naming it, as an edited scene is.
+//!
 //! A file with a newer `schema_version` is refused, naming the versions this build reads.
 //!
 //! **Pairs.** Writers hold a lock file `<name>.lock` beside the pair while they write the
@@ -27,6 +31,30 @@ use serde::{Deserialize, Serialize};
 use crate::plan::{Method, Settings};
 use crate::scene::{Scene, SceneFile};
 use crate::{Error, Result};
+
+/// The scene file with its mesh obstacles' paths resolved (absolute), and each file's SHA-256.
+fn resolved_files(scene: &Scene) -> (SceneFile, std::collections::BTreeMap<String, String>) {
+    use crate::robot::collision::Geometry;
+    let mut file = scene.file.clone();
+    let mut hashes = std::collections::BTreeMap::new();
+    for o in &mut file.obstacles {
+        let resolved = scene.obstacles.iter().find_map(|p| {
+            let mine = p.id == o.id || p.id.strip_prefix(&format!("{}#", o.id)).is_some();
+            match &p.geometry {
+                Geometry::Mesh { resolved, .. } if mine => Some(resolved.clone()),
+                _ => None,
+            }
+        });
+        if let Some(r) = resolved {
+            let abs = std::fs::canonicalize(&r).map_or(r, |p| p.display().to_string());
+            if let Ok(h) = crate::io::sha256_file(Path::new(&abs)) {
+                hashes.insert(abs.clone(), h);
+            }
+            o.path = Some(abs);
+        }
+    }
+    (file, hashes)
+}
 
 /// The session format this build writes.
 pub const SESSION_SCHEMA_VERSION: u32 = 3;
@@ -50,6 +78,9 @@ pub struct Session {
     /// SHA-256 of the embedded scene as written (schema 2): an edited scene is detected.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scene_sha256: Option<String>,
+    /// SHA-256 of every file the scene references (its mesh obstacles), by resolved path.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub files_sha256: std::collections::BTreeMap<String, String>,
     /// Settings.
     pub settings: Settings,
     /// Seed (also in the settings).
@@ -81,12 +112,14 @@ impl Session {
         method: Method,
         timings_ms: crate::plan::Timings,
     ) -> Self {
+        let (file, files_sha256) = resolved_files(scene);
         Self {
             schema_version: SESSION_SCHEMA_VERSION,
             program_version: env!("CARGO_PKG_VERSION").into(),
-            scene: scene.file.clone(),
+            scene_sha256: Some(scene_hash(&file)),
+            scene: file,
+            files_sha256,
             scene_id: scene.id.clone(),
-            scene_sha256: Some(scene_hash(&scene.file)),
             settings: settings.clone(),
             seed: settings.seed,
             method,
@@ -152,6 +185,24 @@ impl Session {
             ));
         }
         s.settings.validate(src)?;
+        for (path, h) in &s.files_sha256 {
+            let now = crate::io::sha256_file(Path::new(path)).map_err(|e| {
+                Error::invalid(
+                    src,
+                    format!("files_sha256[\"{path}\"]"),
+                    format!("the scene's file cannot be read: {e}"),
+                )
+            })?;
+            if &now != h {
+                return Err(Error::invalid(
+                    src,
+                    format!("files_sha256[\"{path}\"]"),
+                    format!(
+                        "the file changed since the session was saved (SHA-256 {now}, recorded {h}): the replay would not reproduce the run"
+                    ),
+                ));
+            }
+        }
         if let Some(h) = &s.scene_sha256 {
             let now = scene_hash(&s.scene);
             if &now != h {
