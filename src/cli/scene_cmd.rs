@@ -1,4 +1,4 @@
-//! `physv2a scene validate|synth|import`.
+//! `physv2a scene validate|synth|import|add-obstacle`.
 
 use std::path::{Path, PathBuf};
 
@@ -22,6 +22,8 @@ pub(crate) enum SceneCmd {
     /// Build a scene from upstream perception files: a FoundationPose/BundleSDF `ob_in_cam`
     /// folder + camera-to-base transform + fps, and GraspGen YAML or graspnet/AnyGrasp .npy grasps.
     Import(ImportArgs),
+    /// Add one obstacle (a primitive or a mesh) to a scene and write the result (schema 3).
+    AddObstacle(AddObstacleArgs),
     /// Generate a synthetic tabletop scene (book, bowl, peg, tray).
     Synth {
         /// Task id.
@@ -40,6 +42,113 @@ pub(crate) enum SceneCmd {
         #[arg(long)]
         out: PathBuf,
     },
+}
+
+#[derive(Args, Debug)]
+#[command(group(clap::ArgGroup::new("shape").required(true).args(["box_size", "cylinder", "sphere", "capsule", "mesh"])))]
+pub(crate) struct AddObstacleArgs {
+    /// The scene to add to.
+    scene: PathBuf,
+    /// Output scene file (may be the input).
+    #[arg(long)]
+    out: PathBuf,
+    /// The obstacle's id (default: its shape and its index).
+    #[arg(long)]
+    id: Option<String>,
+    /// A box of full extents SX,SY,SZ (m).
+    #[arg(long = "box", value_name = "SX,SY,SZ")]
+    box_size: Option<String>,
+    /// A cylinder of radius R and length H along its z (m).
+    #[arg(long, value_name = "R,H")]
+    cylinder: Option<String>,
+    /// A sphere of radius R (m).
+    #[arg(long, value_name = "R")]
+    sphere: Option<String>,
+    /// A capsule of radius R and cylindrical length H along its z (m).
+    #[arg(long, value_name = "R,H")]
+    capsule: Option<String>,
+    /// A mesh file (STL, OBJ, DAE), stored as an absolute path.
+    #[arg(long)]
+    mesh: Option<PathBuf>,
+    /// Mesh scale (one factor, or SX,SY,SZ).
+    #[arg(long, requires = "mesh")]
+    scale: Option<String>,
+    /// Decompose the mesh into convex parts (concave furniture).
+    #[arg(long, requires = "mesh")]
+    decompose: bool,
+    /// The obstacle's pose in the base frame, x,y,z,qx,qy,qz,qw.
+    #[arg(long, allow_hyphen_values = true)]
+    pose: String,
+}
+
+fn add_obstacle(a: &AddObstacleArgs) -> Result<()> {
+    use super::args::{parse_list, parse_n, parse_pose};
+    use physv2a_core::scene::{ObstacleFile, PoseFile, SceneFile};
+    let text = physv2a_core::io::read_text(&a.scene)?;
+    let src = a.scene.display().to_string();
+    // Validated as it is before anything is added.
+    Scene::parse(&text, &src)?;
+    let mut file: SceneFile = physv2a_core::io::parse_json(&text, &src)?;
+    let pose = parse_pose("--pose", &a.pose)?;
+    let mut o = ObstacleFile {
+        id: String::new(),
+        shape: String::new(),
+        pose: PoseFile::from_pose(&pose),
+        size_m: None,
+        radius_m: None,
+        length_m: None,
+        path: None,
+        scale: None,
+        decompose: None,
+    };
+    if let Some(s) = &a.box_size {
+        o.shape = "box".into();
+        let v = parse_n("--box", s, 3, "SX,SY,SZ")?;
+        o.size_m = Some([v[0], v[1], v[2]]);
+    } else if let Some(s) = &a.cylinder {
+        o.shape = "cylinder".into();
+        let v = parse_n("--cylinder", s, 2, "R,H")?;
+        (o.radius_m, o.length_m) = (Some(v[0]), Some(v[1]));
+    } else if let Some(s) = &a.capsule {
+        o.shape = "capsule".into();
+        let v = parse_n("--capsule", s, 2, "R,H")?;
+        (o.radius_m, o.length_m) = (Some(v[0]), Some(v[1]));
+    } else if let Some(s) = &a.sphere {
+        o.shape = "sphere".into();
+        o.radius_m = Some(parse_n("--sphere", s, 1, "R")?[0]);
+    } else if let Some(m) = &a.mesh {
+        o.shape = "mesh".into();
+        let abs = std::fs::canonicalize(m)
+            .map_err(|e| bad(format!("--mesh: \"{}\": {e}", m.display())))?;
+        // Stored absolute: the scene reads it from wherever it is opened.
+        o.path = Some(abs.display().to_string());
+        if let Some(s) = &a.scale {
+            let v = parse_list("--scale", s)?;
+            o.scale = Some(match v.as_slice() {
+                [k] => [*k; 3],
+                [x, y, z] => [*x, *y, *z],
+                _ => return Err(bad("--scale: give one factor or SX,SY,SZ")),
+            });
+        }
+        o.decompose = a.decompose.then_some(true);
+    }
+    o.id =
+        a.id.clone()
+            .unwrap_or_else(|| format!("{}{}", o.shape, file.obstacles.len()));
+    file.obstacles.push(o);
+    file.schema_version = file.schema_version.max(3);
+    // The result is validated (ids, sizes, the mesh, relative to the output) before it is
+    // written, atomically.
+    let out_src = a.out.display().to_string();
+    Scene::from_file(file.clone(), &out_src, "scene")?;
+    let text = serde_json::to_string_pretty(&file)?;
+    physv2a_core::io::write_atomic(&a.out, text.as_bytes())?;
+    println!(
+        "wrote {} ({} obstacles)",
+        a.out.display(),
+        file.obstacles.len()
+    );
+    Ok(())
 }
 
 #[derive(Args, Debug)]
@@ -224,6 +333,7 @@ pub(crate) fn scene(cmd: SceneCmd) -> Result<()> {
             Ok(())
         }
         SceneCmd::Import(a) => import(&a),
+        SceneCmd::AddObstacle(a) => add_obstacle(&a),
         SceneCmd::Synth {
             task,
             robot,

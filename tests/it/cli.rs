@@ -3,6 +3,7 @@
 use std::process::Command;
 
 use crate::common::{asset, run};
+use physv2a_core::scene::Scene;
 
 fn json(args: &[&str]) -> serde_json::Value {
     let (code, out, err) = run(args);
@@ -703,4 +704,78 @@ fn fixed_joints_place_the_links_off_the_chain() {
     let (code, _, err) = run(&["run", p.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("robot.fixed_joints"), "{err}");
+}
+
+#[test]
+fn scene_add_obstacle_writes_a_checked_schema_3_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("with_shelf.json");
+    let o = out.to_str().unwrap();
+    let (code, _, err) = run(&[
+        "scene",
+        "add-obstacle",
+        &asset("scenes/demo.json"),
+        "--out",
+        o,
+        "--id",
+        "shelf",
+        "--box",
+        "0.4,0.3,0.02",
+        "--pose",
+        "0.5,0.3,0.4,0,0,0,1",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let mesh = format!(
+        "{}/tests/it/fixtures/u_channel.obj",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let (code, _, err) = run(&[
+        "scene",
+        "add-obstacle",
+        o,
+        "--out",
+        o,
+        "--mesh",
+        &mesh,
+        "--decompose",
+        "--pose",
+        "-0.5,0,0,0,0,0,1",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let s = Scene::load(&out).unwrap();
+    assert_eq!(s.file.schema_version, 3);
+    assert_eq!(s.file.obstacles.len(), 2);
+    assert!(s.obstacles.iter().any(|o| o.id == "shelf"));
+    assert!(s.obstacles.iter().any(|o| o.id.starts_with("mesh1#")));
+    // The shelf changes the demo's verdicts: some candidate now fails against it.
+    let v = json(&["run", o, "--json"]);
+    let hits = v["candidates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| {
+            c["quantity"]
+                .as_str()
+                .is_some_and(|q| q.contains("obstacle:"))
+        })
+        .count();
+    assert!(hits > 0, "no candidate meets an obstacle");
+    // A duplicate id or a bad size exits 2, and nothing is written.
+    let bad = dir.path().join("bad.json");
+    let (code, _, err) = run(&[
+        "scene",
+        "add-obstacle",
+        o,
+        "--out",
+        bad.to_str().unwrap(),
+        "--id",
+        "shelf",
+        "--sphere",
+        "0.1",
+        "--pose",
+        "0,0,0,0,0,0,1",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("obstacles[2].id"), "{err}");
+    assert!(!bad.exists());
 }
