@@ -9,11 +9,14 @@
 
 #![allow(clippy::print_stdout, clippy::unwrap_used, missing_docs)]
 
+#[path = "support/shipped.rs"]
+mod shipped;
+
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use physv2a_core::plan::collision::CollisionContext;
-use physv2a_core::plan::{self, Method, Settings};
+use physv2a_core::plan::{Method, Settings};
 use physv2a_core::robot::collision::{GeometryData, MeshSearch, closest, place};
 use physv2a_core::robot::{Data, Model, Robot, TipChoice};
 use physv2a_core::scene::Scene;
@@ -53,20 +56,7 @@ fn bench(c: &mut Criterion) {
         ("peg", false),
         ("demo", true),
     ] {
-        let path = format!(
-            "{}/assets/scenes/{name}.json",
-            concat!(env!("CARGO_MANIFEST_DIR"), "/../..")
-        );
-        let scene = Scene::load(std::path::Path::new(&path)).unwrap();
-        let pc = plan::PlanContext::load(
-            &scene,
-            std::path::Path::new("."),
-            &path,
-            &settings,
-            "settings",
-            &physv2a_core::robot::collision::MeshSearch::from_env(),
-        )
-        .unwrap();
+        let (scene, pc) = shipped::shipped(name, &settings);
         let model = &pc.model;
         let all = Settings {
             all_stages,

@@ -6,32 +6,21 @@
 
 #![allow(clippy::print_stdout, clippy::unwrap_used, missing_docs)]
 
+#[path = "support/shipped.rs"]
+mod shipped;
+
 use std::collections::BTreeMap;
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use physv2a_core::plan::{self, Method, Settings};
-use physv2a_core::scene::Scene;
+use physv2a_core::plan::{Method, Settings};
 
 fn bench(c: &mut Criterion) {
     let settings = Settings::default();
     let mut g = c.benchmark_group("gate+score (M2, 50 candidates × 100 frames, RM75)");
     g.sample_size(30);
     for name in ["demo", "book", "bowl", "peg", "tray"] {
-        let path = format!(
-            "{}/assets/scenes/{name}.json",
-            concat!(env!("CARGO_MANIFEST_DIR"), "/../..")
-        );
-        let scene = Scene::load(std::path::Path::new(&path)).unwrap();
-        let ctx = plan::PlanContext::load(
-            &scene,
-            std::path::Path::new("."),
-            &path,
-            &settings,
-            "settings",
-            &physv2a_core::robot::collision::MeshSearch::from_env(),
-        )
-        .unwrap();
+        let (scene, ctx) = shipped::shipped(name, &settings);
         let planner = ctx.planner(&settings).unwrap();
         let mut per_stage: BTreeMap<String, Vec<f64>> = BTreeMap::new();
         for _ in 0..30 {

@@ -1,7 +1,7 @@
 //! A robot's identity by content, not by path: the chain's joints (names, types, axes, origins,
 //! limits), the tip and the TCP offset. Two models built from the same URDF through different
 //! paths (`a/../a/robot.urdf`, a scene-relative path, a copy) have the same identity; a QGMM
-//! prior stores it ([`crate::reach::QgmmMeta::identity`]) so that a mismatch names what differs.
+//! prior stores it (its model file's `meta.identity`) so that a mismatch names what differs.
 
 use serde::{Deserialize, Serialize};
 use sha2::Digest as _;
