@@ -100,6 +100,7 @@ fn add_obstacle(a: &AddObstacleArgs) -> Result<()> {
         path: None,
         scale: None,
         decompose: None,
+        region: false,
     };
     if let Some(s) = &a.box_size {
         o.shape = "box".into();

@@ -274,9 +274,11 @@ fn every_stage_rejects_something_across_the_four_tasks() {
     // Since the gate's IK resolves redundancy (null-space limit avoidance, least-squares
     // tracking), no candidate of the shipped scenes steps more than 0.35 rad between frames:
     // `continuity` rejects nothing there (it is exercised by
-    // `later_stages_reject_with_their_thresholds`); every other stage rejects something.
+    // `later_stages_reject_with_their_thresholds`). Since the generator keeps each task's
+    // furniture and start within the arm's reach, no shipped candidate fails `workspace` either
+    // (exercised by `workspace_rejects_beyond_reach`). Every other stage rejects something.
     for s in plan::gate::STAGE_ORDER.iter().map(|(id, _)| *id) {
-        if s != StageId::Continuity {
+        if s != StageId::Continuity && s != StageId::Workspace {
             assert!(seen.contains(&s), "no rejection at {s}: {seen:?}");
         }
     }

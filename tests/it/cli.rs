@@ -743,10 +743,15 @@ fn scene_add_obstacle_writes_a_checked_schema_3_scene() {
     ]);
     assert_eq!(code, 0, "{err}");
     let s = Scene::load(&out).unwrap();
+    let before = Scene::load(std::path::Path::new(&asset("scenes/demo.json"))).unwrap();
     assert_eq!(s.file.schema_version, 3);
-    assert_eq!(s.file.obstacles.len(), 2);
+    assert_eq!(s.file.obstacles.len(), before.file.obstacles.len() + 2);
     assert!(s.obstacles.iter().any(|o| o.id == "shelf"));
-    assert!(s.obstacles.iter().any(|o| o.id.starts_with("mesh1#")));
+    assert!(
+        s.obstacles
+            .iter()
+            .any(|o| o.id.starts_with("mesh") && o.id.contains('#'))
+    );
     // The shelf changes the demo's verdicts: some candidate now fails against it.
     let v = json(&["run", o, "--json"]);
     let hits = v["candidates"]
@@ -776,6 +781,7 @@ fn scene_add_obstacle_writes_a_checked_schema_3_scene() {
         "0,0,0,0,0,0,1",
     ]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("obstacles[2].id"), "{err}");
+    let dup = format!("obstacles[{}].id", s.file.obstacles.len());
+    assert!(err.contains(&dup), "{err}");
     assert!(!bad.exists());
 }

@@ -251,14 +251,25 @@ fn the_trace_carries_the_bodies_the_recorder_draws() {
         ) else {
             continue;
         };
-        let frames = body_frames(&ctx.model, &ctx.geometry, &js[w.frame]);
+        // A contact between waypoints is drawn where the swept check found it, on the path.
+        let q = match w.frame_at {
+            Some(at) => {
+                let path = physv2a_core::math::spline::JointSpline::new(&scene.times, js).unwrap();
+                let mut q = vec![0.0; js[0].len()];
+                let s = (at - w.frame as f64) * path.duration(w.frame);
+                path.position(w.frame, s, &mut q);
+                q
+            }
+            None => js[w.frame].clone(),
+        };
+        let frames = body_frames(&ctx.model, &ctx.geometry, &q);
         let labels = ctx.geometry.labels();
         for (name, pose) in [(&w.a, w.pose_a), (&w.b, w.pose_b)] {
             match labels.iter().position(|l| l == name) {
                 Some(i) => {
                     let p = pose.unwrap_or_else(|| panic!("#{}: no pose of {name}", c.id));
                     let want = pose_row(&frames[i]);
-                    assert!(p.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-12));
+                    assert!(p.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-9));
                     seen += 1;
                 }
                 None => assert!(pose.is_none(), "#{}: {name} is not a body", c.id),

@@ -300,8 +300,11 @@ fn synthetic_scenes_are_schema_3_and_version_1_still_reads() {
     assert!(f.task.target.as_ref().unwrap().region.is_some());
     let text = serde_json::to_string(&f).unwrap();
     Scene::parse(&text, "synth.json").unwrap();
-    // The shipped scenes are version 1.
-    let v1 = Scene::load(std::path::Path::new(&asset("scenes/peg.json"))).unwrap();
+    // A version-1 scene (the peg scene as shipped before obstacles) still reads.
+    let v1 = Scene::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/it/fixtures/peg.v1.json"),
+    )
+    .unwrap();
     assert_eq!(v1.file.schema_version, 1);
     // A bad region size names its field.
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();

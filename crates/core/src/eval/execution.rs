@@ -58,7 +58,8 @@ pub struct Outcome {
     /// The first reason it failed (`None` on task success).
     pub failure: Option<String>,
     /// The failure's category (`no_selection`, `grasp_invalid`, `start_unreached`,
-    /// `tracking`, `joint_limit`, `singularity`, `joint_jump`, `collision`, `placement`).
+    /// `tracking`, `joint_limit`, `singularity`, `joint_jump`, `collision`, `obstacle` (touching
+    /// the cell's furniture), `placement`).
     pub failure_kind: Option<String>,
 }
 
@@ -322,10 +323,13 @@ pub fn execute(
         .collect();
     // Physical contact: the gate's pairs and task exemptions, no safety margins.
     let contact = {
-        let on = crate::plan::Settings {
+        // Every obstacle of the cell is physical, whatever the planner was told to ignore.
+        let mut on = crate::plan::Settings {
             collision_stage: true,
             ..s.clone()
         };
+        on.collision.obstacles = true;
+        on.collision.disabled_obstacles.clear();
         crate::plan::collision::CollisionContext::new(
             model,
             geometry,
@@ -421,6 +425,7 @@ pub fn execute(
             let rule = robot::collision::FrameRule {
                 tool_table: gate.tool_table.min(0.0),
                 object_table: gate.object_table.map(|r| r.min(0.0)),
+                object_region: gate.object_region.min(0.0),
             };
             if let Some(w) = probe.closest_after_fk(&cc.geometry, setup, &rule, &data)
                 && w.clearance() < 0.0
@@ -431,10 +436,12 @@ pub fn execute(
                     robot::collision::Party::Table => "table".into(),
                     robot::collision::Party::Obstacle(k) => setup.obstacles[k].label(),
                 };
+                let furniture = matches!(w.a, robot::collision::Party::Obstacle(_))
+                    || matches!(w.b, robot::collision::Party::Obstacle(_));
                 return Outcome::fail(
                     true,
                     false,
-                    "collision",
+                    if furniture { "obstacle" } else { "collision" },
                     format!(
                         "frame {t}: {} touches {} ({:.1} mm)",
                         name(w.a),

@@ -6,6 +6,7 @@
 //!   left-multiplied waypoint update (Eq. 14, `eq:se3_base_update`).
 //! - [`quat`]: quaternion canonicalisation to one hemisphere (the double-cover rule).
 //! - [`spd`]: SPD square root, inverse square root, log and the AIRM distance (Eq. 17, `eq:airm`).
+//! - [`spline`]: the clamped C² cubic joint path through waypoints (the path model).
 //! - [`sym6`]: eigenvalues of a symmetric 6 × 6 matrix (no eigenvectors, no allocation).
 
 pub mod pose;
@@ -13,6 +14,7 @@ pub mod quat;
 pub mod se3;
 pub mod so3;
 pub mod spd;
+pub mod spline;
 pub mod sym6;
 #[allow(clippy::excessive_precision)]
 mod trig;

@@ -180,8 +180,12 @@ impl CandidateTrace {
 /// must keep).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CollisionWitness {
-    /// Waypoint.
+    /// Waypoint (for a contact between waypoints, the segment's first).
     pub frame: usize,
+    /// A contact between waypoints found by the swept check: where, as a fractional frame
+    /// (`frame + s / segment duration`, e.g. 41.37).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame_at: Option<f64>,
     /// First party: a body label (`link` or `link[k]`) or `object`.
     pub a: String,
     /// Second party: a body label, `object` or `table`.
@@ -218,6 +222,10 @@ pub struct CollisionTrace {
     pub worst: Option<CollisionWitness>,
     /// Whether a held object was attached (the scene gives its geometry).
     pub object_attached: bool,
+    /// With `collision.swept`: configurations the swept check evaluated per segment (waypoint
+    /// `t` to `t + 1`), up to the first contact.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub swept_evaluations: Vec<u32>,
 }
 
 /// The translational velocity-manipulability ellipsoid at one waypoint: from the SVD of the

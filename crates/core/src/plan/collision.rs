@@ -21,6 +21,8 @@ use std::sync::Arc;
 use super::candidate::{CollisionTrace, CollisionWitness};
 use super::settings::Settings;
 use crate::math::Pose;
+use crate::math::spline::JointSpline;
+use crate::robot::collision::sweep::{SweepRadii, SweepScratch, sweep_segment};
 use crate::robot::collision::{
     Closest, CollisionSetup, FrameRule, GeometryData, GeometryModel, HeldObject, Party, closest,
     place, place_after_fk,
@@ -49,6 +51,12 @@ pub struct CollisionContext {
     pub labels: Vec<String>,
     /// The robot's geometry.
     pub geometry: Arc<GeometryModel>,
+    /// How deep the held object may press into its region's furniture during arrival (m).
+    pub region_contact: f64,
+    /// Check between waypoints too (`collision.swept`).
+    pub swept: bool,
+    /// The waypoints' times (s): the path model's knots.
+    pub times: Vec<f64>,
 }
 
 /// What one trajectory's collision checks reuse from waypoint to waypoint: the held object and
@@ -127,6 +135,55 @@ fn checked_links(
     Ok(out)
 }
 
+/// The scene's obstacles the gate checks: none with `collision.obstacles` off, else all but the
+/// ids in `collision.disabled_obstacles` (a decomposed mesh's parts `<id>#k` go with `<id>`).
+/// An id the scene does not have is bad input naming the settings entry.
+fn checked_obstacles(
+    scene: &Scene,
+    settings: &Settings,
+    src: &str,
+) -> Result<Vec<crate::robot::collision::Obstacle>> {
+    let c = &settings.collision;
+    if !c.obstacles {
+        return Ok(Vec::new());
+    }
+    let base = |id: &str| id.split_once('#').map_or(id, |(b, _)| b).to_owned();
+    for (i, id) in c.disabled_obstacles.iter().enumerate() {
+        if !scene
+            .obstacles
+            .iter()
+            .any(|o| o.id == *id || base(&o.id) == *id)
+        {
+            let ids: Vec<String> = scene.obstacles.iter().map(|o| base(&o.id)).collect();
+            let mut ids = ids;
+            ids.dedup();
+            return Err(Error::invalid(
+                src,
+                format!("collision.disabled_obstacles[{i}]"),
+                format!(
+                    "\"{id}\" is not an obstacle of scene {} (it has: {})",
+                    scene.id,
+                    if ids.is_empty() {
+                        "none".to_owned()
+                    } else {
+                        ids.join(", ")
+                    }
+                ),
+            ));
+        }
+    }
+    Ok(scene
+        .obstacles
+        .iter()
+        .filter(|o| {
+            !c.disabled_obstacles
+                .iter()
+                .any(|d| o.id == *d || base(&o.id) == *d)
+        })
+        .cloned()
+        .collect())
+}
+
 impl CollisionContext {
     /// The stage's context for `scene`, or `None` when `collision_stage` is off. `src` names the
     /// settings in errors (an unknown link in `collision.disabled_pairs`).
@@ -143,6 +200,7 @@ impl CollisionContext {
         }
         let checked = checked_links(model, geometry, settings, src)?;
         let c = &settings.collision;
+        let obstacles = checked_obstacles(scene, settings, src)?;
         let setup = CollisionSetup::new(
             model,
             geometry,
@@ -151,7 +209,7 @@ impl CollisionContext {
             c.self_margin_m,
             c.table_margin_m,
         )
-        .with_obstacles(scene.obstacles.clone(), c.obstacle_margin_m);
+        .with_obstacles(obstacles, c.obstacle_margin_m);
         let pos: Vec<_> = scene.object.iter().map(|p| p.pos).collect();
         let split = crate::scene::phases::split(&pos, &scene.times, scene.file.task.phase_frames);
         let sinks = scene
@@ -168,6 +226,9 @@ impl CollisionContext {
             sinks,
             labels: geometry.labels(),
             geometry: Arc::clone(geometry),
+            region_contact: c.region_contact_m,
+            swept: c.swept,
+            times: scene.times.clone(),
         }))
     }
 
@@ -193,18 +254,22 @@ impl CollisionContext {
     /// The table requirements at waypoint `t`.
     pub fn rule(&self, t: usize) -> FrameRule {
         let m = self.setup.table_margin;
+        let om = self.setup.obstacle_margin;
         match self.split.phase_of(t) {
             Phase::Transport => FrameRule {
                 tool_table: m,
                 object_table: Some(m),
+                object_region: om,
             },
             Phase::Departure => FrameRule {
                 tool_table: -m,
                 object_table: Some(-m),
+                object_region: om,
             },
             Phase::TargetArrival => FrameRule {
                 tool_table: -m,
                 object_table: (!self.sinks).then_some(-m),
+                object_region: -self.region_contact,
             },
         }
     }
@@ -254,7 +319,17 @@ impl CollisionContext {
             ..CollisionTrace::default()
         };
         let mut first_fail = None;
-        let mut worst: Option<(usize, Closest, BodyPoses)> = None;
+        let mut worst: Option<(usize, Option<f64>, Closest, BodyPoses)> = None;
+        // The path model between waypoints (docs/ARCHITECTURE.md, "Path model").
+        let sweep = if self.swept && joints.len() > 1 && joints.len() == self.times.len() {
+            JointSpline::new(&self.times, joints).ok().map(|path| {
+                let radii = SweepRadii::new(model, &self.geometry, probe.held.as_ref());
+                (path, radii, SweepScratch::new(model))
+            })
+        } else {
+            None
+        };
+        let mut sweep = sweep;
         for (t, q) in joints.iter().enumerate() {
             place(model, &self.geometry, data, &mut probe.gdata, q);
             let Some(c) = closest(
@@ -280,15 +355,42 @@ impl CollisionContext {
             tr.pair.push(k);
             if first_fail.is_none() && c.clearance() < 0.0 {
                 first_fail = Some(t);
-                worst = Some((t, c, self.poses(&probe, &c)));
+                worst = Some((t, None, c, self.poses(&probe, &c)));
             } else if first_fail.is_none()
-                && worst.is_none_or(|(_, w, _)| c.clearance() < w.clearance())
+                && worst.is_none_or(|(_, _, w, _)| c.clearance() < w.clearance())
             {
-                worst = Some((t, c, self.poses(&probe, &c)));
+                worst = Some((t, None, c, self.poses(&probe, &c)));
+            }
+            // The segment to the next waypoint, until the first contact.
+            if let (None, Some((path, radii, scratch))) = (first_fail, sweep.as_mut())
+                && t + 1 < joints.len()
+            {
+                let (hit, n) = sweep_segment(
+                    model,
+                    &self.geometry,
+                    &self.setup,
+                    probe.held.as_ref(),
+                    &self.rule(t),
+                    radii,
+                    path,
+                    t,
+                    data,
+                    &mut probe.gdata,
+                    scratch,
+                );
+                tr.swept_evaluations.push(n);
+                if let Some(h) = hit
+                    && h.s > 0.0
+                {
+                    let at = t as f64 + h.s / path.duration(t);
+                    first_fail = Some(t);
+                    worst = Some((t, Some(at), h.closest, self.poses(&probe, &h.closest)));
+                }
             }
         }
-        tr.worst = worst.map(|(frame, c, [pose_a, pose_b])| CollisionWitness {
+        tr.worst = worst.map(|(frame, frame_at, c, [pose_a, pose_b])| CollisionWitness {
             frame,
+            frame_at,
             a: self.name(c.a),
             b: self.name(c.b),
             distance: c.separation.distance,

@@ -616,7 +616,16 @@ fn stage_collision(c: &mut CandidateState<'_>, data: &mut Data) -> Option<StageR
             "no collision geometry in the robot model: nothing checked",
         ),
         Some(w) => {
-            let q = format!("signed distance (m) {} to {} >= required", w.a, w.b);
+            let q = match w.frame_at {
+                Some(at) => format!(
+                    "signed distance (m) {} to {} >= required, between waypoints {} and {} (at frame {at:.2})",
+                    w.a,
+                    w.b,
+                    w.frame,
+                    w.frame + 1
+                ),
+                None => format!("signed distance (m) {} to {} >= required", w.a, w.b),
+            };
             if fail_at.is_some() {
                 fail(
                     StageId::Collision,

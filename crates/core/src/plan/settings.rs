@@ -346,6 +346,20 @@ pub struct CollisionSettings {
     /// Distance every moving body and the held object must keep from the scene's obstacles
     /// (m).
     pub obstacle_margin_m: f64,
+    /// Check the scene's obstacles at all (false: the gate plans as if the cell were empty; the
+    /// eval's execution still counts touching one).
+    pub obstacles: bool,
+    /// Obstacle ids the gate ignores ("what if the shelf were not there"); each must be an id
+    /// of the scene (a decomposed mesh's parts `<id>#k` go with `<id>`).
+    pub disabled_obstacles: Vec<String>,
+    /// How deep the held object may press into its target region's own furniture during
+    /// target arrival (m): it rests on a bowl's or a tray's floor and slides along a slot's
+    /// wall (compliant placement), within the tracking jitter.
+    pub region_contact_m: f64,
+    /// Check the motion *between* waypoints too (conservative advancement along the joint
+    /// path; docs/ARCHITECTURE.md, "Path model"): a collision between two checked frames cannot
+    /// be missed.
+    pub swept: bool,
     /// Link pairs never checked, replacing the computed default/always/never list (adjacent
     /// links are never checked whatever this says); `None` uses the computed list.
     pub disabled_pairs: Option<Vec<[String; 2]>>,
@@ -357,6 +371,10 @@ impl Default for CollisionSettings {
             table_margin_m: 0.01,
             self_margin_m: 0.005,
             obstacle_margin_m: 0.01,
+            obstacles: true,
+            disabled_obstacles: Vec::new(),
+            region_contact_m: 0.01,
+            swept: true,
             disabled_pairs: None,
         }
     }
@@ -582,6 +600,30 @@ impl Settings {
             0.0,
             0.5,
         )?;
+        within(
+            "collision.region_contact_m",
+            self.collision.region_contact_m,
+            0.0,
+            0.05,
+        )?;
+        if self.collision.disabled_obstacles.len() > crate::limits::MAX_OBSTACLES {
+            return bad(
+                "collision.disabled_obstacles",
+                format!(
+                    "lists {} ids, more than the limit of {}",
+                    self.collision.disabled_obstacles.len(),
+                    crate::limits::MAX_OBSTACLES
+                ),
+            );
+        }
+        for (i, id) in self.collision.disabled_obstacles.iter().enumerate() {
+            if id.trim().is_empty() {
+                return bad(
+                    &format!("collision.disabled_obstacles[{i}]"),
+                    "an obstacle id is empty".into(),
+                );
+            }
+        }
         if let Some(pairs) = &self.collision.disabled_pairs {
             for (i, [a, b]) in pairs.iter().enumerate() {
                 if a.trim().is_empty() || b.trim().is_empty() {

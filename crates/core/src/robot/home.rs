@@ -64,6 +64,7 @@ pub fn auto_home(model: &Model, geometry: &GeometryModel, table_z: f64) -> Vec<f
     let rule = FrameRule {
         tool_table: 0.0,
         object_table: None,
+        object_region: 0.0,
     };
     let mut gdata = GeometryData::new(geometry);
     // Best so far: (collision-free, above the table, conditioned enough, distance to mid,

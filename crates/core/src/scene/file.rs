@@ -35,7 +35,8 @@ pub struct ObjectFile {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RegionKind {
-    /// A shelf slot: the object must end inside the box (book shelving).
+    /// A shelf slot: the object must end inside the box (book shelving). The synthetic task's
+    /// slot frame has x up, y into the shelf and z along it (`scene::furniture`).
     Slot,
     /// A bowl: the object's centre within the inner rim minus the object's half footprint.
     Bowl,
@@ -240,4 +241,10 @@ pub struct ObstacleFile {
     /// `<id>#0`, `<id>#1`, ...
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub decompose: Option<bool>,
+    /// Part of the task's target region's own furniture (the shelf around the slot, the bowl's
+    /// wall, the block around the hole, the tray): during target arrival the held object may
+    /// touch it, up to `collision.region_contact_m` deep (docs/SCENE.md, "Task-implied
+    /// contact"). Every other body keeps `collision.obstacle_margin_m` from it.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub region: bool,
 }

@@ -4,6 +4,7 @@
 //! JSON path (e.g. `grasps[17].pose.quaternion_xyzw`) and the value.
 
 mod file;
+pub mod furniture;
 pub mod phases;
 pub mod synth;
 
@@ -188,7 +189,8 @@ fn obstacles(file: &SceneFile, src: &str, warnings: &mut Vec<String>) -> Result<
                         };
                         out.push(
                             Obstacle::new(format!("{}#{k}", o.id), g, pose, Some(h))
-                                .ok_or_else(|| err(src, &f("path"), "a part has no hull"))?,
+                                .ok_or_else(|| err(src, &f("path"), "a part has no hull"))?
+                                .in_region(o.region),
                         );
                     }
                     continue;
@@ -215,7 +217,8 @@ fn obstacles(file: &SceneFile, src: &str, warnings: &mut Vec<String>) -> Result<
         };
         out.push(
             Obstacle::new(o.id.clone(), geometry, pose, hull)
-                .ok_or_else(|| err(src, &f("path"), "the mesh has no convex hull"))?,
+                .ok_or_else(|| err(src, &f("path"), "the mesh has no convex hull"))?
+                .in_region(o.region),
         );
     }
     Ok(out)

@@ -25,11 +25,16 @@ pub const FRAMES: usize = 100;
 pub const GRASPS: usize = 50;
 /// Jaw opening of the parallel gripper (m).
 pub const MAX_JAW_M: f64 = 0.085;
+/// The book's horizontal insertion (m): from where its far end is 2 cm in front of the shelf
+/// (the book is 17 cm deep, 5 cm of it stays out of the 13 cm shelf, 1 cm of clearance
+/// behind).
+const BOOK_INSERT_M: f64 = 0.17;
 
 #[derive(Clone, Copy, Debug)]
 enum Approach {
-    /// Horizontal insertion into a shelf slot, along the slot direction (away from the robot).
-    Horizontal,
+    /// Horizontal insertion by `depth` m into a shelf slot, along the slot direction (away from
+    /// the robot).
+    Horizontal(f64),
     /// Straight down by `depth` m, over `frames` frames.
     Vertical(f64),
 }
@@ -58,7 +63,8 @@ fn spec(task: &str) -> Option<TaskSpec> {
             lift_m: 0.12,
             departure: 25,
             transport: 45,
-            approach: Approach::Horizontal,
+            // From where the whole book is out of the shelf (its far end 2 cm in front of it).
+            approach: Approach::Horizontal(BOOK_INSERT_M),
             tol_pos: [0.02, 0.01, 0.02],
             tol_rot: [0.15, 0.15, 0.15],
         },
@@ -171,21 +177,31 @@ pub fn generate_for(task: &str, seed: u64, robot: &SynthRobot) -> Option<SceneFi
     // Start on the table; target placed per task. Both within the arm's region, some near the
     // edge of its reach.
     let r0: f64 = k * rng.random_range(0.22..0.56);
+    // A standing book's top edge is 24 cm up: it starts at least 35 cm out, where the arm
+    // reaches over it without folding the elbow (the same draw, mapped onto 0.35..0.56).
+    let r0 = if task == "book" {
+        k * 0.35 + (r0 - k * 0.22) * (0.21 / 0.34)
+    } else {
+        r0
+    };
     let a0: f64 = rng.random_range(-0.9..0.9);
     let yaw0: f64 = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
-    let start = Pose::new(rz(yaw0), Vec3::new(r0 * a0.cos(), r0 * a0.sin(), sp.half.z));
     let r1: f64 = k * rng.random_range(0.22..0.70);
     let a1: f64 = a0 + rng.random_range(0.5..1.3_f64) * if a0 > 0.0 { -1.0 } else { 1.0 };
     let (target, target_rot) = match task {
         "book" => {
-            // Upright in a slot: the spine end faces the robot, the length (x) points along the
-            // insertion direction (radially away from the robot), the thickness (z) is
-            // horizontal and tangential.
+            // Upright in a slot, as books stand on a shelf: the height (x, 24 cm) vertical, the
+            // depth (y, 17 cm) along the insertion direction (radially away from the robot),
+            // the thickness (z) along the shelf; the spine faces the robot. The shelf's front
+            // edge stands 50 to 62 cm from the base (RM75-scaled), the slot's floor 7 to 17 cm
+            // above the table: a tabletop bookcase within the arm's middle reach.
             let dir = Vec3::new(a1.cos(), a1.sin(), 0.0);
-            let tangent = Vec3::new(-a1.sin(), a1.cos(), 0.0);
-            let rot = Mat3::from_columns(&[dir, tangent.cross(&dir), tangent]);
-            let r = k * rng.random_range(0.55..0.72);
-            let z = k * rng.random_range(0.20..0.38);
+            let rot = Mat3::from_columns(&[Vec3::z(), dir, Vec3::z().cross(&dir)]);
+            let r = k * rng.random_range(0.50..0.62) + super::furniture::SHELF_DEPTH_M
+                - sp.half.y
+                - super::furniture::SLOT_CLEARANCE_M;
+            let z =
+                k * rng.random_range(0.07..0.17) + sp.half.x + super::furniture::SLOT_CLEARANCE_M;
             (Vec3::new(r * a1.cos(), r * a1.sin(), z), rot)
         }
         _ => {
@@ -199,11 +215,64 @@ pub fn generate_for(task: &str, seed: u64, robot: &SynthRobot) -> Option<SceneFi
         }
     };
     let target_pose = Pose::new(target_rot, target);
+    let size_m = [2.0 * sp.half.x, 2.0 * sp.half.y, 2.0 * sp.half.z];
+    let region = match task {
+        // The slot: the book's frame at the target, 1 cm clearance per side on every axis.
+        "book" => RegionFile {
+            kind: RegionKind::Slot,
+            pose: PoseFile::from_pose(&target_pose),
+            size_m: size_m.map(|v| v + 2.0 * super::furniture::SLOT_CLEARANCE_M),
+        },
+        // The bowl: inner diameter 14 cm, 6 cm deep, standing on the table.
+        "bowl" => RegionFile {
+            kind: RegionKind::Bowl,
+            pose: PoseFile::from_pose(&Pose::new(
+                Mat3::identity(),
+                Vec3::new(target.x, target.y, 0.03),
+            )),
+            size_m: [0.14, 0.14, 0.06],
+        },
+        // The hole: 3.8 cm for the 3 cm peg (4 mm radial clearance with its chamfer), 6 cm deep.
+        "peg" => RegionFile {
+            kind: RegionKind::Hole,
+            pose: PoseFile::from_pose(&Pose::new(
+                Mat3::identity(),
+                Vec3::new(target.x, target.y, 0.03),
+            )),
+            size_m: [0.038, 0.038, 0.06],
+        },
+        // The tray: 30 × 22 cm inside, 3 cm rim, its floor at 1.5 cm, aligned with the target.
+        _ => RegionFile {
+            kind: RegionKind::Tray,
+            pose: PoseFile::from_pose(&Pose::new(
+                target_rot,
+                Vec3::new(target.x, target.y, 0.015 + 0.015),
+            )),
+            size_m: [0.30, 0.22, 0.03],
+        },
+    };
+    // The region's furniture; the object starts clear of it by 2 cm (turned about the base
+    // at the drawn distance when it is not: a geometric rule, never the gate's outcome).
+    let furniture = super::furniture::furniture(&region, &region_pose(&region), 0.0);
+    let a0 = clear_start(r0, a0, start_radius(&sp, task), &furniture);
+    let start = if task == "book" {
+        // Standing upright on its bottom edge (against a book end), spine towards the robot as
+        // it will stand on the shelf: a lying 3 cm book leaves no room for a finger under it.
+        // Its yaw is the radial direction turned by up to ±1.2 rad, the turn the other tasks
+        // draw between start and target.
+        let yaw = a0 + yaw0 * (1.2 / std::f64::consts::PI);
+        Pose::new(
+            rz(yaw) * upright(),
+            Vec3::new(r0 * a0.cos(), r0 * a0.sin(), sp.half.x),
+        )
+    } else {
+        Pose::new(rz(yaw0), Vec3::new(r0 * a0.cos(), r0 * a0.sin(), sp.half.z))
+    };
     // Arrival start ("pre-arrival") pose.
     let pre = match sp.approach {
-        Approach::Horizontal => {
+        Approach::Horizontal(d) => {
             let dir = Vec3::new(a1.cos(), a1.sin(), 0.0);
-            Pose::new(target_rot, target - dir * 0.12)
+            Pose::new(target_rot, target - dir * d)
         }
         Approach::Vertical(d) => Pose::new(target_rot, target + Vec3::new(0.0, 0.0, d)),
     };
@@ -250,50 +319,14 @@ pub fn generate_for(task: &str, seed: u64, robot: &SynthRobot) -> Option<SceneFi
     let grasps = (0..GRASPS)
         .map(|i| grasp(&sp, &obj0, &mut rng, i))
         .collect();
-    // Object geometry and the target region (schema 2).
-    let size = [2.0 * sp.half.x, 2.0 * sp.half.y, 2.0 * sp.half.z];
+    // Object geometry (schema 2).
     let object = ObjectFile {
         shape: if sp.cylinder {
             Shape::Cylinder
         } else {
             Shape::Box
         },
-        size_m: size,
-    };
-    let region = match task {
-        // The slot: the book's frame at the target, 1 cm clearance per side on every axis.
-        "book" => RegionFile {
-            kind: RegionKind::Slot,
-            pose: PoseFile::from_pose(&target_pose),
-            size_m: [size[0] + 0.02, size[1] + 0.02, size[2] + 0.02],
-        },
-        // The bowl: inner diameter 14 cm, 6 cm deep, standing on the table.
-        "bowl" => RegionFile {
-            kind: RegionKind::Bowl,
-            pose: PoseFile::from_pose(&Pose::new(
-                Mat3::identity(),
-                Vec3::new(target.x, target.y, 0.03),
-            )),
-            size_m: [0.14, 0.14, 0.06],
-        },
-        // The hole: 3.8 cm for the 3 cm peg (4 mm radial clearance with its chamfer), 6 cm deep.
-        "peg" => RegionFile {
-            kind: RegionKind::Hole,
-            pose: PoseFile::from_pose(&Pose::new(
-                Mat3::identity(),
-                Vec3::new(target.x, target.y, 0.03),
-            )),
-            size_m: [0.038, 0.038, 0.06],
-        },
-        // The tray: 30 × 22 cm inside, 3 cm rim, its floor at 1.5 cm, aligned with the target.
-        _ => RegionFile {
-            kind: RegionKind::Tray,
-            pose: PoseFile::from_pose(&Pose::new(
-                target_rot,
-                Vec3::new(target.x, target.y, 0.015 + 0.015),
-            )),
-            size_m: [0.30, 0.22, 0.03],
-        },
+        size_m,
     };
     Some(SceneFile {
         schema_version: SCHEMA_VERSION,
@@ -301,7 +334,7 @@ pub fn generate_for(task: &str, seed: u64, robot: &SynthRobot) -> Option<SceneFi
         robot: robot.file.clone(),
         table_z: 0.0,
         object: Some(object),
-        obstacles: Vec::new(),
+        obstacles: furniture,
         trajectory,
         grasps,
         task: TaskFile {
@@ -319,6 +352,48 @@ pub fn generate_for(task: &str, seed: u64, robot: &SynthRobot) -> Option<SceneFi
             }),
         },
     })
+}
+
+/// The shelved book's orientation with its yaw taken out: height (x) up, depth (y) and
+/// thickness (z) horizontal.
+fn upright() -> Mat3 {
+    Mat3::from_columns(&[Vec3::z(), Vec3::x(), Vec3::y()])
+}
+
+/// The radius of the object's footprint on the table at its start.
+fn start_radius(sp: &TaskSpec, task: &str) -> f64 {
+    let h = sp.half;
+    if task == "book" {
+        h.y.hypot(h.z)
+    } else {
+        h.x.hypot(h.y)
+    }
+}
+
+/// The start's angle about the base: `a0`, or turned away from the furniture (keeping the
+/// distance `r0` from the base) until the object's footprint of radius `r` clears the
+/// furniture's footprint circle by 2 cm.
+fn clear_start(r0: f64, a0: f64, r: f64, furniture: &[super::ObstacleFile]) -> f64 {
+    let ([cx, cy], rf) = super::furniture::footprint(furniture);
+    let need = rf + r + 0.02;
+    let (rc, ac) = (cx.hypot(cy), cy.atan2(cx));
+    let d2 = r0 * r0 + rc * rc - 2.0 * r0 * rc * (a0 - ac).cos();
+    if furniture.is_empty() || d2 >= need * need || rc <= 0.0 || r0 <= 0.0 {
+        return a0;
+    }
+    let cos_max = (r0 * r0 + rc * rc - need * need) / (2.0 * r0 * rc);
+    let delta = cos_max.clamp(-1.0, 1.0).acos();
+    let diff =
+        (a0 - ac + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    ac + if diff < 0.0 { -delta } else { delta }
+}
+
+/// A region's pose as read back from its file.
+fn region_pose(region: &RegionFile) -> Pose {
+    Pose::from_pos_quat(
+        region.pose.position.unwrap_or_default(),
+        region.pose.quaternion_xyzw.unwrap_or([0.0, 0.0, 0.0, 1.0]),
+    )
 }
 
 /// One grasp candidate around the object (object frame → base frame at frame 0).

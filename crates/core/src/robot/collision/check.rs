@@ -158,6 +158,9 @@ pub struct FrameRule {
     pub tool_table: f64,
     /// Required distance of the held object from the table; `None`: not checked.
     pub object_table: Option<f64>,
+    /// Required distance of the held object from its target region's own furniture
+    /// ([`super::Obstacle::region`]); every other obstacle keeps the setup's obstacle margin.
+    pub object_region: f64,
 }
 
 /// The pair with the smallest clearance at a waypoint.
@@ -245,6 +248,19 @@ pub(crate) fn bodies_separation(
     Some(pair_separation(b, data, i, j))
 }
 
+/// Which pairs a query covers: the swept check bounds pairs against the static world (the
+/// table, obstacles) and pairs of two moving parties (robot bodies, the held object)
+/// differently.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pairs {
+    /// Every checked pair.
+    All,
+    /// A moving party against the table or an obstacle.
+    Static,
+    /// Two moving parties: robot body pairs and the held object against the arm.
+    Moving,
+}
+
 /// The pair with the smallest clearance at the configuration placed by [`place`] (`data` holds
 /// its TCP, `gdata` its bodies), or `None` when nothing is checked (no geometry).
 pub fn closest(
@@ -255,6 +271,20 @@ pub fn closest(
     data: &Data,
     gdata: &mut GeometryData,
 ) -> Option<Closest> {
+    closest_of(geometry, setup, object, rule, data, gdata, Pairs::All)
+}
+
+/// [`closest`] over the pairs `which` covers.
+pub fn closest_of(
+    geometry: &GeometryModel,
+    setup: &CollisionSetup,
+    object: Option<&HeldObject>,
+    rule: &FrameRule,
+    data: &Data,
+    gdata: &mut GeometryData,
+    which: Pairs,
+) -> Option<Closest> {
+    let (stat, moving) = (which != Pairs::Moving, which != Pairs::Static);
     let bodies = &geometry.bodies;
     let mut best: Option<Closest> = None;
     let mut best_c = f64::INFINITY;
@@ -266,7 +296,8 @@ pub fn closest(
         }
     };
     // Table: exact and cheap (a support point), after a bound on the sphere.
-    for &i in &setup.table_bodies {
+    let table_bodies: &[usize] = if stat { &setup.table_bodies } else { &[] };
+    for &i in table_bodies {
         let b = &bodies[i];
         let required = if b.tool {
             rule.tool_table
@@ -289,7 +320,8 @@ pub fn closest(
         );
     }
     let object_pose = object.map(|o| data.tcp.mul(&o.tcp_from_core));
-    if let (Some(o), Some(op), Some(required)) = (object, &object_pose, rule.object_table)
+    if let (true, Some(o), Some(op), Some(required)) =
+        (stat, object, &object_pose, rule.object_table)
         && op.pos.z - o.bound_radius - setup.table_z - required < best_c
     {
         let s = above_table(&o.core, 0.0, op, setup.table_z);
@@ -310,7 +342,8 @@ pub fn closest(
     gdata.lbs.clear();
     let mut first = None;
     let mut first_lb = f64::INFINITY;
-    for (k, &(i, j)) in setup.pairs.iter().enumerate() {
+    let pairs: &[(usize, usize)] = if moving { &setup.pairs } else { &[] };
+    for (k, &(i, j)) in pairs.iter().enumerate() {
         let lb = lower_bound(bodies, gdata, i, j);
         gdata.lbs.push(lb);
         if lb < first_lb {
@@ -318,7 +351,7 @@ pub fn closest(
             first = Some(k);
         }
     }
-    let order = first.into_iter().chain(0..setup.pairs.len());
+    let order = first.into_iter().chain(0..pairs.len());
     for (n, k) in order.enumerate() {
         if n > 0 && Some(k) == first {
             continue;
@@ -326,7 +359,7 @@ pub fn closest(
         if gdata.lbs[k] - m >= best_c {
             continue;
         }
-        let (i, j) = setup.pairs[k];
+        let (i, j) = pairs[k];
         let s = pair_separation(bodies, gdata, i, j);
         offer(
             &mut best,
@@ -341,7 +374,8 @@ pub fn closest(
     }
     // Obstacles against every moving body and the held object (bounding spheres first).
     let om = setup.obstacle_margin;
-    for (k, ob) in setup.obstacles.iter().enumerate() {
+    let obstacles: &[super::Obstacle] = if stat { &setup.obstacles } else { &[] };
+    for (k, ob) in obstacles.iter().enumerate() {
         for &i in &setup.obstacle_bodies {
             let b = &bodies[i];
             let lb = (gdata.centers[i] - ob.bound_center).norm() - b.bound_radius - ob.bound_radius;
@@ -368,6 +402,7 @@ pub fn closest(
             );
         }
         if let (Some(o), Some(op)) = (object, &object_pose) {
+            let om = if ob.region { rule.object_region } else { om };
             let lb = (op.pos - ob.bound_center).norm() - o.bound_radius - ob.bound_radius;
             if lb - om < best_c {
                 let s = separation(&o.core, 0.0, op, &ob.core, ob.radius, &ob.core_pose);
@@ -385,7 +420,7 @@ pub fn closest(
         }
     }
     // The held object against the arm.
-    if let (Some(o), Some(op)) = (object, &object_pose) {
+    if let (true, Some(o), Some(op)) = (moving, object, &object_pose) {
         for &i in &setup.object_bodies {
             let b = &bodies[i];
             let lb = (gdata.centers[i] - op.pos).norm() - b.bound_radius - o.bound_radius;

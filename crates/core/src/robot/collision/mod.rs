@@ -16,6 +16,7 @@ mod data;
 pub mod distance;
 pub mod mesh;
 mod obstacle;
+pub mod sweep;
 
 use std::collections::HashMap;
 use std::path::Path;

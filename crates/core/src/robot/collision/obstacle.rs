@@ -19,6 +19,8 @@ pub struct Obstacle {
     pub geometry: Geometry,
     /// `base_from_obstacle`.
     pub pose: Pose,
+    /// The task's target region's own furniture (scene `obstacles[i].region`).
+    pub region: bool,
     pub(crate) core: Core,
     pub(crate) radius: f64,
     /// World pose of the core.
@@ -46,12 +48,19 @@ impl Obstacle {
             id: id.into(),
             geometry,
             pose,
+            region: false,
             core,
             radius,
             bound_center: core_pose.transform_point(&centre),
             core_pose,
             bound_radius,
         })
+    }
+
+    /// This obstacle marked as the target region's furniture (or not).
+    pub fn in_region(mut self, region: bool) -> Self {
+        self.region = region;
+        self
     }
 
     /// The label reasons use: `obstacle:<id>`.

@@ -1,0 +1,331 @@
+//! Swept (continuous) collision along the joint path between two waypoints, by conservative
+//! advancement with a certified displacement bound (Schwarzer, Saha and Latombe, "Adaptive
+//! dynamic collision checking for single and multiple articulated robots in complex
+//! environments", IEEE T-RO 21(3), 2005).
+//!
+//! Over a sub-interval `[s0, s1]` of a segment, no point of a moving body travels farther than
+//! `D = Σ_j e_j r_j` from where it was at `s0`, with `e_j = max |q_j(s) − q_j(s0)|` the joint's
+//! largest excursion there (exact for the cubic path, [`JointSpline::excursion`]) and `r_j`
+//! ([`SweepRadii`]) the largest distance from joint `j`'s axis to any point of any geometry
+//! beyond it (1 for a prismatic joint). A pair against the static world (the table, an
+//! obstacle) whose clearance at `s0` exceeds `D`, and a pair of two moving parties whose
+//! clearance exceeds `2D`, cannot touch on the sub-interval; otherwise it is halved, so a
+//! collision between two waypoints cannot be missed, and no fixed sub-sampling is involved.
+
+use super::check::{Closest, FrameRule, HeldObject, Pairs, closest_of, place};
+use super::{CollisionSetup, GeometryData, GeometryModel};
+use crate::math::spline::JointSpline;
+use crate::robot::model::JointKind;
+use crate::robot::{Data, Model};
+
+/// Halvings of a segment at most (2⁻²⁰ of it; below, a pair whose clearance still cannot be
+/// certified is within a fraction of a micrometre of its requirement and is reported).
+pub const MAX_DEPTH: u32 = 20;
+
+/// Per joint, the largest distance from the joint's axis to any point of any body moving with
+/// it, and of the held object: `r_j` of the displacement bound.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepRadii {
+    /// `r_j` (m per rad; 1 for a prismatic joint).
+    pub r: Vec<f64>,
+}
+
+impl SweepRadii {
+    /// The radii for `model`'s moving bodies and `object` (held at the TCP). Configuration-
+    /// independent: the distance from joint `j`'s origin to joint `k`'s is at most the sum of
+    /// the chain offsets between them (plus a prismatic joint's largest travel), and a body's
+    /// points lie within its bounding sphere.
+    pub fn new(model: &Model, geometry: &GeometryModel, object: Option<&HeldObject>) -> Self {
+        let n = model.dof();
+        // reach[k] = Σ_{i ≤ k} offset_i: the chain length from the base to joint k's origin.
+        let mut reach = vec![0.0; n];
+        let mut acc = 0.0;
+        for (k, j) in model.joints.iter().enumerate() {
+            if k > 0 {
+                acc += j.prev_from_joint.pos.norm();
+            }
+            reach[k] = acc;
+            if j.kind == JointKind::Prismatic {
+                acc += j.lower.abs().max(j.upper.abs());
+            }
+        }
+        let mut r = vec![0.0_f64; n];
+        let mut offer = |k: usize, radius: f64| {
+            for j in 0..=k {
+                r[j] = r[j].max(reach[k] - reach[j] + radius);
+            }
+        };
+        for b in &geometry.bodies {
+            if let Some(k) = b.after_joint {
+                let c = b.joint_from_core.transform_point(&b.bound_center);
+                offer(k, c.norm() + b.bound_radius);
+            }
+        }
+        if let (Some(o), true) = (object, n > 0) {
+            let c = model.last_to_tcp.mul(&o.tcp_from_core).pos;
+            offer(n - 1, c.norm() + o.bound_radius);
+        }
+        for (rj, j) in r.iter_mut().zip(&model.joints) {
+            if j.kind == JointKind::Prismatic {
+                *rj = 1.0;
+            }
+        }
+        Self { r }
+    }
+
+    /// The displacement bound `D` over `[s0, s1]` of segment `seg`.
+    #[inline]
+    pub fn bound(&self, path: &JointSpline, seg: usize, s0: f64, s1: f64) -> f64 {
+        self.r
+            .iter()
+            .enumerate()
+            .map(|(j, r)| r * path.excursion(seg, j, s0, s1))
+            .sum()
+    }
+}
+
+/// What a swept check of one segment found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SweptContact {
+    /// Seconds into the segment of the first configuration found in contact (or, when none
+    /// penetrates, of a touch whose clearance could not be certified at [`MAX_DEPTH`]).
+    pub s: f64,
+    /// The pair there.
+    pub closest: Closest,
+}
+
+/// Scratch of the swept check: the configuration buffer (no allocation per segment).
+#[derive(Clone, Debug)]
+pub struct SweepScratch {
+    q: Vec<f64>,
+}
+
+impl SweepScratch {
+    /// Scratch for `model`.
+    pub fn new(model: &Model) -> Self {
+        Self {
+            q: vec![0.0; model.dof()],
+        }
+    }
+}
+
+/// Checks segment `seg` of `path` under `rule` by conservative advancement, depth first, so
+/// the contact returned is the earliest found. Returns it (or `None`: the whole segment keeps
+/// every clearance) and the number of configurations evaluated. Leaves `data` and `gdata` at
+/// the last configuration evaluated.
+#[allow(clippy::too_many_arguments)]
+pub fn sweep_segment(
+    model: &Model,
+    geometry: &GeometryModel,
+    setup: &CollisionSetup,
+    object: Option<&HeldObject>,
+    rule: &FrameRule,
+    radii: &SweepRadii,
+    path: &JointSpline,
+    seg: usize,
+    data: &mut Data,
+    gdata: &mut GeometryData,
+    scratch: &mut SweepScratch,
+) -> (Option<SweptContact>, u32) {
+    let h = path.duration(seg);
+    // Depth-first stack of (s0, s1, depth): at most MAX_DEPTH + 1 entries.
+    let mut stack = [(0.0_f64, 0.0_f64, 0_u32); MAX_DEPTH as usize + 2];
+    stack[0] = (0.0, h, 0);
+    let mut top = 1;
+    let mut evaluated = 0;
+    let mut tentative = None;
+    while top > 0 {
+        top -= 1;
+        let (s0, s1, depth) = stack[top];
+        path.position(seg, s0, &mut scratch.q);
+        place(model, geometry, data, gdata, &scratch.q);
+        evaluated += 1;
+        let st = closest_of(geometry, setup, object, rule, data, gdata, Pairs::Static);
+        let mv = closest_of(geometry, setup, object, rule, data, gdata, Pairs::Moving);
+        let cs = st.map_or(f64::INFINITY, |c| c.clearance());
+        let cm = mv.map_or(f64::INFINITY, |c| c.clearance());
+        let worst = match (st, mv) {
+            (Some(a), Some(b)) => Some(if cs <= cm { a } else { b }),
+            (a, b) => a.or(b),
+        };
+        let Some(w) = worst else {
+            return (tentative, evaluated);
+        };
+        if w.clearance() < 0.0 {
+            return (Some(SweptContact { s: s0, closest: w }), evaluated);
+        }
+        let d = radii.bound(path, seg, s0, s1);
+        if cs > d && cm > 2.0 * d {
+            continue;
+        }
+        if depth >= MAX_DEPTH {
+            // Within a fraction of a micrometre of touching (the time of first contact, as
+            // conservative advancement converges to it): go on past it, where a penetration
+            // is found; a graze that never penetrates is reported as this touch.
+            tentative.get_or_insert(SweptContact { s: s0, closest: w });
+            continue;
+        }
+        let mid = 0.5 * (s0 + s1);
+        // The later half first onto the stack, so the earlier one is checked first.
+        stack[top] = (mid, s1, depth + 1);
+        stack[top + 1] = (s0, mid, depth + 1);
+        top += 2;
+    }
+    (tentative, evaluated)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Pose, Vec3};
+    use crate::robot::collision::{Geometry, MeshSearch, Obstacle, closest};
+
+    /// A shipped robot's model and geometry, from its URDF text (not through `robot::shipped`,
+    /// which depends on this module).
+    fn robot(urdf: &str, name: &str, tip: &str) -> (Model, GeometryModel) {
+        let opts = crate::robot::ModelOptions {
+            tip: Some(tip.into()),
+            ..Default::default()
+        };
+        let model = crate::robot::model_from_urdf_str(urdf, name, &opts).unwrap();
+        let geometry = GeometryModel::from_urdf_str(urdf, &model, &MeshSearch::default()).unwrap();
+        (model, geometry)
+    }
+
+    /// Both waypoints are clear, the joint path between them passes through a 1 cm board: the
+    /// swept check finds the contact inside the interval a dense sampling finds, and with the
+    /// board gone finds nothing.
+    #[test]
+    fn a_board_between_two_clear_waypoints_is_found() {
+        let (model, geometry) = robot(
+            include_str!("../../../../../assets/robots/rm75.urdf"),
+            "rm75",
+            "link_7",
+        );
+        let mut data = Data::new(&model);
+        let mut gdata = GeometryData::new(&geometry);
+        let mid = vec![0.0, 0.6, 0.0, 1.2, 0.0, 0.8, 0.0];
+        crate::robot::fk(&model, &mut data, &mid);
+        let tcp = data.tcp.pos;
+        assert!(tcp.x > 0.25, "the arm reaches out along x: {tcp:?}");
+        let board = Obstacle::new(
+            "board",
+            Geometry::Box {
+                size: [0.12, 0.01, 0.12],
+            },
+            Pose::new(crate::math::Mat3::identity(), Vec3::new(tcp.x, 0.0, tcp.z)),
+            None,
+        )
+        .unwrap();
+        let checked = geometry.allowed_collisions().checked_links().to_vec();
+        let empty = CollisionSetup::new(&model, &geometry, &checked, -10.0, 0.0, 0.0);
+        let setup = empty.clone().with_obstacles(vec![board], 0.0);
+        let rule = FrameRule {
+            tool_table: 0.0,
+            object_table: None,
+            object_region: 0.0,
+        };
+        let (mut a, mut b) = (mid.clone(), mid.clone());
+        a[0] = -0.6;
+        b[0] = 0.6;
+        let path = JointSpline::new(&[0.0, 1.0], &[a.clone(), b.clone()]).unwrap();
+        for q in [&a, &b] {
+            place(&model, &geometry, &mut data, &mut gdata, q);
+            let c = closest(&geometry, &setup, None, &rule, &data, &mut gdata).unwrap();
+            assert!(c.clearance() > 0.02, "waypoint in contact: {c:?}");
+        }
+        // Dense reference: the interval in contact.
+        let mut q = vec![0.0; 7];
+        let (mut first, mut last) = (None, None);
+        let n = 4000;
+        for k in 0..=n {
+            let s = k as f64 / n as f64;
+            path.position(0, s, &mut q);
+            place(&model, &geometry, &mut data, &mut gdata, &q);
+            let c = closest(&geometry, &setup, None, &rule, &data, &mut gdata).unwrap();
+            if c.clearance() < 0.0 {
+                first.get_or_insert(s);
+                last = Some(s);
+            }
+        }
+        let (first, last) = (first.expect("the path crosses the board"), last.unwrap());
+        let radii = SweepRadii::new(&model, &geometry, None);
+        let mut scratch = SweepScratch::new(&model);
+        let run = |setup: &CollisionSetup,
+                   data: &mut Data,
+                   gdata: &mut GeometryData,
+                   scratch: &mut SweepScratch| {
+            sweep_segment(
+                &model, &geometry, setup, None, &rule, &radii, &path, 0, data, gdata, scratch,
+            )
+        };
+        let (hit, evaluated) = run(&setup, &mut data, &mut gdata, &mut scratch);
+        let hit = hit.expect("the swept check finds the board");
+        assert!(
+            hit.s >= first - 1.0 / n as f64 && hit.s <= last,
+            "contact at {} outside [{first}, {last}]",
+            hit.s
+        );
+        assert!(hit.closest.clearance() < 0.0, "{:?}", hit.closest);
+        assert_eq!(hit.closest.b, super::super::Party::Obstacle(0));
+        assert!(evaluated > 2 && evaluated < 2000, "{evaluated} evaluations");
+        let (none, _) = run(&empty, &mut data, &mut gdata, &mut scratch);
+        assert!(none.is_none(), "{none:?}");
+    }
+
+    /// The bound is certified: no point of any body moves farther than `D` over a random
+    /// sub-interval (bodies' bounding-sphere centres, sampled densely).
+    #[test]
+    fn the_displacement_bound_holds() {
+        use rand::{RngExt as _, SeedableRng as _};
+        let (model, geometry) = robot(
+            include_str!("../../../../../assets/robots/panda.urdf"),
+            "panda",
+            "panda_hand",
+        );
+        let radii = SweepRadii::new(&model, &geometry, None);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut data = Data::new(&model);
+        let (mut g0, mut g1) = (GeometryData::new(&geometry), GeometryData::new(&geometry));
+        for _ in 0..20 {
+            let w: Vec<Vec<f64>> = (0..4)
+                .map(|_| {
+                    let mut q = vec![0.0; model.dof()];
+                    model.random_configuration(&mut rng, &mut q);
+                    q
+                })
+                .collect();
+            let path = JointSpline::new(&[0.0, 0.3, 0.5, 1.0], &w).unwrap();
+            let seg = rng.random_range(0..3);
+            let h = path.duration(seg);
+            let s0 = rng.random_range(0.0..h);
+            let s1 = rng.random_range(s0..=h);
+            let d = radii.bound(&path, seg, s0, s1);
+            let mut q = vec![0.0; model.dof()];
+            path.position(seg, s0, &mut q);
+            place(&model, &geometry, &mut data, &mut g0, &q);
+            for k in 0..=200 {
+                path.position(seg, s0 + (s1 - s0) * k as f64 / 200.0, &mut q);
+                place(&model, &geometry, &mut data, &mut g1, &q);
+                for (i, b) in geometry.bodies.iter().enumerate() {
+                    // Every vertex of the body's bounding box... its centre and 6 extreme points.
+                    for dir in [
+                        Vec3::zeros(),
+                        Vec3::x(),
+                        -Vec3::x(),
+                        Vec3::y(),
+                        -Vec3::y(),
+                        Vec3::z(),
+                        -Vec3::z(),
+                    ] {
+                        let p = dir * b.bound_radius + b.bound_center;
+                        let moved = (g1.cores[i].transform_point(&p)
+                            - g0.cores[i].transform_point(&p))
+                        .norm();
+                        assert!(moved <= d + 1e-9, "body {i} moved {moved} > bound {d}");
+                    }
+                }
+            }
+        }
+    }
+}
