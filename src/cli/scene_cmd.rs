@@ -45,16 +45,21 @@ pub(crate) enum SceneCmd {
 }
 
 #[derive(Args, Debug)]
-#[command(group(clap::ArgGroup::new("shape").required(true).args(["box_size", "cylinder", "sphere", "capsule", "mesh"])))]
+#[command(group(clap::ArgGroup::new("shape").required(true).args(["box_size", "cylinder", "sphere", "capsule", "mesh", "moveit_scene"])))]
 pub(crate) struct AddObstacleArgs {
     /// The scene to add to.
     scene: PathBuf,
     /// Output scene file (may be the input).
     #[arg(long)]
     out: PathBuf,
-    /// The obstacle's id (default: its shape and its index).
-    #[arg(long)]
+    /// The obstacle's id (default: its shape and its index; a `.scene` object keeps its name).
+    #[arg(long, conflicts_with = "moveit_scene")]
     id: Option<String>,
+    /// Every shape of a MoveIt `.scene` file ("export scene geometry"; both the older format
+    /// and the one with object poses and subframes), its frame taken as the base frame. Mesh
+    /// shapes are written as OBJ files beside OUT (`OUT.<id>.obj`).
+    #[arg(long, value_name = "FILE")]
+    moveit_scene: Option<PathBuf>,
     /// A box of full extents SX,SY,SZ (m).
     #[arg(long = "box", value_name = "SX,SY,SZ")]
     box_size: Option<String>,
@@ -77,8 +82,13 @@ pub(crate) struct AddObstacleArgs {
     #[arg(long, requires = "mesh")]
     decompose: bool,
     /// The obstacle's pose in the base frame, x,y,z,qx,qy,qz,qw.
-    #[arg(long, allow_hyphen_values = true)]
-    pose: String,
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        required_unless_present = "moveit_scene",
+        conflicts_with = "moveit_scene"
+    )]
+    pose: Option<String>,
 }
 
 fn add_obstacle(a: &AddObstacleArgs) -> Result<()> {
@@ -89,7 +99,10 @@ fn add_obstacle(a: &AddObstacleArgs) -> Result<()> {
     // Validated as it is before anything is added.
     Scene::parse(&text, &src)?;
     let mut file: SceneFile = physv2a_core::io::parse_json(&text, &src)?;
-    let pose = parse_pose("--pose", &a.pose)?;
+    if let Some(ms) = &a.moveit_scene {
+        return add_moveit_scene(a, ms, file);
+    }
+    let pose = parse_pose("--pose", a.pose.as_deref().unwrap_or_default())?;
     let mut o = ObstacleFile {
         id: String::new(),
         shape: String::new(),
@@ -150,6 +163,93 @@ fn add_obstacle(a: &AddObstacleArgs) -> Result<()> {
         file.obstacles.len()
     );
     Ok(())
+}
+
+/// `scene add-obstacle --moveit-scene`: every shape of the `.scene` file as an obstacle, meshes
+/// written beside the output as OBJ files; the result validated before anything stays written.
+fn add_moveit_scene(
+    a: &AddObstacleArgs,
+    ms: &std::path::Path,
+    mut file: physv2a_core::scene::SceneFile,
+) -> Result<()> {
+    use physv2a_core::scene::{ObstacleFile, PoseFile};
+    use physv2a_interop::import::{SceneShape, parse_moveit_scene};
+    let text = physv2a_core::io::read_text(ms)?;
+    let scene = parse_moveit_scene(&text, &ms.display().to_string())?;
+    let mut written = Vec::new();
+    let result = (|| -> Result<usize> {
+        for o in &scene.obstacles {
+            let mut f = ObstacleFile {
+                id: o.id.clone(),
+                shape: String::new(),
+                pose: PoseFile::from_pose(&o.pose),
+                size_m: None,
+                radius_m: None,
+                length_m: None,
+                path: None,
+                scale: None,
+                decompose: None,
+                region: false,
+            };
+            match &o.shape {
+                SceneShape::Box(s) => (f.shape, f.size_m) = ("box".into(), Some(*s)),
+                SceneShape::Sphere(r) => (f.shape, f.radius_m) = ("sphere".into(), Some(*r)),
+                SceneShape::Cylinder(r, l) => {
+                    (f.shape, f.radius_m, f.length_m) = ("cylinder".into(), Some(*r), Some(*l));
+                }
+                SceneShape::Mesh(v, t) => {
+                    let safe: String =
+                        o.id.chars()
+                            .map(|c| {
+                                if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                                    c
+                                } else {
+                                    '_'
+                                }
+                            })
+                            .collect();
+                    let path = std::path::PathBuf::from(format!("{}.{safe}.obj", a.out.display()));
+                    let mut obj = String::new();
+                    for p in v {
+                        obj.push_str(&format!("v {} {} {}\n", p[0], p[1], p[2]));
+                    }
+                    for tri in t {
+                        obj.push_str(&format!("f {} {} {}\n", tri[0] + 1, tri[1] + 1, tri[2] + 1));
+                    }
+                    physv2a_core::io::write_atomic(&path, obj.as_bytes())?;
+                    let abs = std::fs::canonicalize(&path).unwrap_or(path.clone());
+                    written.push(path);
+                    f.shape = "mesh".into();
+                    f.path = Some(abs.display().to_string());
+                }
+            }
+            file.obstacles.push(f);
+        }
+        file.schema_version = file.schema_version.max(3);
+        let out_src = a.out.display().to_string();
+        Scene::from_file(file.clone(), &out_src, "scene")?;
+        let text = serde_json::to_string_pretty(&file)?;
+        physv2a_core::io::write_atomic(&a.out, text.as_bytes())?;
+        Ok(file.obstacles.len())
+    })();
+    match result {
+        Ok(n) => {
+            println!(
+                "wrote {} ({n} obstacles; {} from {}, scene \"{}\")",
+                a.out.display(),
+                scene.obstacles.len(),
+                ms.display(),
+                scene.name
+            );
+            Ok(())
+        }
+        Err(e) => {
+            for p in &written {
+                let _ = std::fs::remove_file(p);
+            }
+            Err(e)
+        }
+    }
 }
 
 #[derive(Args, Debug)]

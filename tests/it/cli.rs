@@ -785,3 +785,52 @@ fn scene_add_obstacle_writes_a_checked_schema_3_scene() {
     assert!(err.contains(&dup), "{err}");
     assert!(!bad.exists());
 }
+
+#[test]
+fn scene_add_obstacle_imports_a_moveit_scene_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene_file = dir.path().join("cell.scene");
+    // MoveIt's newer format (object poses, subframes), a box, a cylinder and a mesh.
+    std::fs::write(
+        &scene_file,
+        "cell\n* shelf\n0.5 0.3 0\n0 0 0 1\n2\nbox\n0.4 0.3 0.02\n0 0 0.4\n0 0 0 1\n0 0 0 0\ncylinder\n0.02 0.4\n0.18 0 0.2\n0 0 0 1\n0 0 0 0\n0\n* wedge\n-0.4 0 0\n0 0 0 1\n1\nmesh\n4 4\n0 0 0\n0.1 0 0\n0 0.1 0\n0 0 0.1\n0 1 2\n0 1 3\n0 2 3\n1 2 3\n0 0 0.05\n0 0 0 1\n0 0 0 0\n0\n.\n",
+    )
+    .unwrap();
+    let out = dir.path().join("with_cell.json");
+    let (code, _, err) = run(&[
+        "scene",
+        "add-obstacle",
+        &asset("scenes/demo.json"),
+        "--out",
+        out.to_str().unwrap(),
+        "--moveit-scene",
+        scene_file.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let s = Scene::load(&out).unwrap();
+    for id in ["shelf#0", "shelf#1", "wedge"] {
+        assert!(s.obstacles.iter().any(|o| o.id == id), "no {id}");
+    }
+    let shelf = s.obstacles.iter().find(|o| o.id == "shelf#0").unwrap();
+    assert!((shelf.pose.pos - physv2a_core::math::Vec3::new(0.5, 0.3, 0.4)).norm() < 1e-12);
+    assert!(dir.path().join("with_cell.json.wedge.obj").exists());
+    // A short line exits 2 naming the line; nothing is written.
+    std::fs::write(
+        &scene_file,
+        "cell\n* shelf\n1\nbox\n0.4 0.3\n0 0 0.4\n0 0 0 1\n0 0 0 0\n.\n",
+    )
+    .unwrap();
+    let bad = dir.path().join("bad.json");
+    let (code, _, err) = run(&[
+        "scene",
+        "add-obstacle",
+        &asset("scenes/demo.json"),
+        "--out",
+        bad.to_str().unwrap(),
+        "--moveit-scene",
+        scene_file.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("cell.scene") && err.contains("line"), "{err}");
+    assert!(!bad.exists());
+}

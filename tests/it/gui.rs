@@ -360,3 +360,52 @@ fn the_view_state_is_remembered_between_sessions() {
         physv2a_panel::app::VerdictFilter::Rejected
     );
 }
+
+/// "What if the tray's south rim were not there": the obstacle list toggles one, the gate re-runs
+/// without it, and the trace says it was not checked.
+#[test]
+fn an_obstacle_toggles_off_from_the_list_and_the_gate_reruns() {
+    let mut h = harness(app(Method::M2));
+    settle(&mut h);
+    let first = h.state().trace.clone().unwrap();
+    let mentions = |t: &physv2a_core::plan::Trace, id: &str| {
+        t.candidates
+            .iter()
+            .filter(|c| {
+                matches!(&c.verdict, physv2a_core::plan::Verdict::Rejected { quantity, .. }
+                    if quantity.contains(&format!("obstacle:{id} ")))
+            })
+            .count()
+    };
+    assert!(first.obstacles.iter().all(|o| o.checked));
+    assert!(
+        mentions(&first, "tray_rim_south") > 0,
+        "the rim rejects a candidate"
+    );
+    h.get_by_label("Obstacles (5)").click();
+    h.run_steps(2);
+    h.get_by_label("tray_rim_south (target region)").click();
+    settle(&mut h);
+    assert_eq!(
+        h.state().edit.settings.collision.disabled_obstacles,
+        ["tray_rim_south"]
+    );
+    let second = h.state().trace.clone().unwrap();
+    let floor = second
+        .obstacles
+        .iter()
+        .find(|o| o.id == "tray_rim_south")
+        .unwrap();
+    assert!(!floor.checked);
+    assert!(
+        second
+            .obstacles
+            .iter()
+            .filter(|o| o.id != "tray_rim_south")
+            .all(|o| o.checked)
+    );
+    assert_eq!(mentions(&second, "tray_rim_south"), 0);
+    let passed =
+        |t: &physv2a_core::plan::Trace| t.candidates.iter().filter(|c| c.verdict.passed()).count();
+    assert!(passed(&second) >= passed(&first));
+}

@@ -116,8 +116,14 @@ fn log_rejected(
             continue;
         };
         let base = format!("world/collision/rejected/{}", c.id);
-        // At the failing frame on the `frame` timeline (and every later one).
+        // At the failing frame on the `frame` timeline (and every later one); a contact
+        // between waypoints also at its exact time on `time_s`.
         rec.set_time_sequence("frame", w.frame as i64);
+        if let (Some(at), Some(t0)) = (w.frame_at, t.times.get(w.frame)) {
+            let t1 = t.times.get(w.frame + 1).copied().unwrap_or(*t0);
+            let secs = t0 + (at - w.frame as f64) * (t1 - t0);
+            rec.set_duration_secs("time_s", secs);
+        }
         let r = (|| {
             // The bodies' frames at the failing waypoint come with the trace's witness.
             // An offending obstacle: drawn in red where it stands.
@@ -144,14 +150,21 @@ fn log_rejected(
                 log_shape(rec, path.as_str(), &geometry.bodies[i], name, red, false)?;
                 rec.log(path.as_str(), &pose_transform(&row_pose(pose)))?;
             }
+            let at = match w.frame_at {
+                Some(at) => format!(
+                    "between frames {} and {} (at {at:.2})",
+                    w.frame,
+                    w.frame + 1
+                ),
+                None => format!("at frame {}", w.frame),
+            };
             let label = format!(
-                "#{} {} – {}: {:.1} mm (needs {:.1}) at frame {}",
+                "#{} {} – {}: {:.1} mm (needs {:.1}) {at}",
                 c.id,
                 w.a,
                 w.b,
                 w.distance * 1e3,
                 w.required * 1e3,
-                w.frame
             );
             rec.log(
                 format!("{base}/closest").as_str(),

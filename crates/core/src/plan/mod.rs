@@ -297,7 +297,14 @@ impl Planner<'_> {
             obstacles: scene
                 .obstacles
                 .iter()
-                .map(trace::ObstacleTrace::of)
+                .map(|o| {
+                    let base = o.id.split_once('#').map_or(o.id.as_str(), |(b, _)| b);
+                    let c = &s.collision;
+                    let checked = s.collision_stage
+                        && c.obstacles
+                        && !c.disabled_obstacles.iter().any(|d| d == base || *d == o.id);
+                    trace::ObstacleTrace::of(o, checked)
+                })
                 .collect(),
         })
     }

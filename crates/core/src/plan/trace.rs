@@ -229,11 +229,25 @@ pub struct ObstacleTrace {
     /// A mesh's convex hull (the shape checked): vertices and triangles, obstacle frame.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub hull: Option<crate::robot::collision::HullTriangles>,
+    /// The target region's own furniture (scene `obstacles[i].region`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub region: bool,
+    /// Whether the gate checked it (`collision.obstacles`, `collision.disabled_obstacles`).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub checked: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 impl ObstacleTrace {
-    /// The trace's view of a placed obstacle.
-    pub fn of(o: &crate::robot::collision::Obstacle) -> Self {
+    /// The trace's view of a placed obstacle, which the gate `checked` or not.
+    pub fn of(o: &crate::robot::collision::Obstacle, checked: bool) -> Self {
         use crate::robot::collision::Geometry as G;
         let (size_m, radius_m, length_m) = match &o.geometry {
             G::Box { size } => (Some(*size), None, None),
@@ -251,6 +265,8 @@ impl ObstacleTrace {
             radius_m,
             length_m,
             hull: o.hull_triangles(),
+            region: o.region,
+            checked,
         }
     }
 }

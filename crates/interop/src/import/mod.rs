@@ -19,6 +19,7 @@ mod extrinsics;
 mod foundationpose;
 mod graspgen;
 mod graspnet;
+mod moveit_scene;
 mod yaml;
 
 pub use contact_graspnet::{CGN_TCP_DEPTH_M, load_contact_graspnet_npz};
@@ -26,6 +27,7 @@ pub use extrinsics::load_extrinsics;
 pub use foundationpose::load_ob_in_cam;
 pub use graspgen::load_graspgen_yaml;
 pub use graspnet::load_graspnet_npy;
+pub use moveit_scene::{MoveitScene, SceneObstacle, SceneShape, parse_moveit_scene};
 
 use physv2a_core::math::{Mat3, Pose, Vec3, quat};
 use physv2a_core::{Error, Result};

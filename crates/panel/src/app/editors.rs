@@ -6,6 +6,19 @@ use egui::{Color32, RichText};
 use super::{ORANGE, PanelApp};
 use physv2a_core::smask::{AXES, LEVELS, Phase};
 
+/// The scene's obstacle ids as the settings name them (a decomposed mesh's parts `<id>#k` as
+/// `<id>`), in scene order, with whether each is the target region's furniture.
+fn obstacle_ids(obstacles: &[physv2a_core::plan::trace::ObstacleTrace]) -> Vec<(String, bool)> {
+    let mut out: Vec<(String, bool)> = Vec::new();
+    for o in obstacles {
+        let id = o.id.split_once('#').map_or(o.id.as_str(), |(b, _)| b);
+        if !out.iter().any(|(x, _)| x == id) {
+            out.push((id.to_owned(), o.region));
+        }
+    }
+    out
+}
+
 impl PanelApp {
     pub(super) fn editors(&mut self, ui: &mut egui::Ui) {
         let before = self.edit.clone();
@@ -112,7 +125,55 @@ impl PanelApp {
                 0.0,
                 0.5,
             );
+            row(
+                ui,
+                "obstacle margin (m)",
+                &mut s.collision.obstacle_margin_m,
+                0.001,
+                0.0,
+                0.5,
+            );
+            row(
+                ui,
+                "region contact (m)",
+                &mut s.collision.region_contact_m,
+                0.001,
+                0.0,
+                0.05,
+            );
+            ui.label("swept (between waypoints)");
+            ui.checkbox(&mut s.collision.swept, "");
+            ui.end_row();
         });
+        // The scene's obstacles, one toggle each: "what if the shelf were not there".
+        let ids = self.trace.as_ref().map(|t| obstacle_ids(&t.obstacles));
+        if let Some(ids) = ids.filter(|v| !v.is_empty()) {
+            egui::CollapsingHeader::new(format!("Obstacles ({})", ids.len()))
+                .id_salt("obstacles")
+                .show(ui, |ui| {
+                    ui.horizontal(|ui| {
+                        ui.checkbox(&mut s.collision.obstacles, "check obstacles");
+                    });
+                    for (id, region) in &ids {
+                        let mut on = !s.collision.disabled_obstacles.contains(id);
+                        let label = if *region {
+                            RichText::new(format!("{id} (target region)"))
+                        } else {
+                            RichText::new(id.as_str())
+                        };
+                        if ui
+                            .add_enabled(s.collision.obstacles, egui::Checkbox::new(&mut on, label))
+                            .changed()
+                        {
+                            if on {
+                                s.collision.disabled_obstacles.retain(|d| d != id);
+                            } else {
+                                s.collision.disabled_obstacles.push(id.clone());
+                            }
+                        }
+                    }
+                });
+        }
         ui.separator();
         ui.heading("Refinement");
         egui::Grid::new("refinement").num_columns(2).show(ui, |ui| {

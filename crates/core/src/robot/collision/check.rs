@@ -248,19 +248,6 @@ pub(crate) fn bodies_separation(
     Some(pair_separation(b, data, i, j))
 }
 
-/// Which pairs a query covers: the swept check bounds pairs against the static world (the
-/// table, obstacles) and pairs of two moving parties (robot bodies, the held object)
-/// differently.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Pairs {
-    /// Every checked pair.
-    All,
-    /// A moving party against the table or an obstacle.
-    Static,
-    /// Two moving parties: robot body pairs and the held object against the arm.
-    Moving,
-}
-
 /// The pair with the smallest clearance at the configuration placed by [`place`] (`data` holds
 /// its TCP, `gdata` its bodies), or `None` when nothing is checked (no geometry).
 pub fn closest(
@@ -271,21 +258,10 @@ pub fn closest(
     data: &Data,
     gdata: &mut GeometryData,
 ) -> Option<Closest> {
-    closest_of(geometry, setup, object, rule, data, gdata, Pairs::All)
-}
-
-/// [`closest`] over the pairs `which` covers.
-pub fn closest_of(
-    geometry: &GeometryModel,
-    setup: &CollisionSetup,
-    object: Option<&HeldObject>,
-    rule: &FrameRule,
-    data: &Data,
-    gdata: &mut GeometryData,
-    which: Pairs,
-) -> Option<Closest> {
-    let (stat, moving) = (which != Pairs::Moving, which != Pairs::Static);
     let bodies = &geometry.bodies;
+    // Per-body extra requirements (the swept check's motion bounds; 0 otherwise).
+    let inf = std::mem::take(&mut gdata.inflate);
+    let inf_o = gdata.inflate_object;
     let mut best: Option<Closest> = None;
     let mut best_c = f64::INFINITY;
     let offer = |best: &mut Option<Closest>, best_c: &mut f64, c: Closest| {
@@ -296,14 +272,13 @@ pub fn closest_of(
         }
     };
     // Table: exact and cheap (a support point), after a bound on the sphere.
-    let table_bodies: &[usize] = if stat { &setup.table_bodies } else { &[] };
-    for &i in table_bodies {
+    for &i in &setup.table_bodies {
         let b = &bodies[i];
         let required = if b.tool {
             rule.tool_table
         } else {
             setup.table_margin
-        };
+        } + inf[i];
         if gdata.centers[i].z - b.bound_radius - setup.table_z - required >= best_c {
             continue;
         }
@@ -320,8 +295,8 @@ pub fn closest_of(
         );
     }
     let object_pose = object.map(|o| data.tcp.mul(&o.tcp_from_core));
-    if let (true, Some(o), Some(op), Some(required)) =
-        (stat, object, &object_pose, rule.object_table)
+    if let (Some(o), Some(op), Some(required)) =
+        (object, &object_pose, rule.object_table.map(|r| r + inf_o))
         && op.pos.z - o.bound_radius - setup.table_z - required < best_c
     {
         let s = above_table(&o.core, 0.0, op, setup.table_z);
@@ -342,9 +317,9 @@ pub fn closest_of(
     gdata.lbs.clear();
     let mut first = None;
     let mut first_lb = f64::INFINITY;
-    let pairs: &[(usize, usize)] = if moving { &setup.pairs } else { &[] };
+    let pairs = &setup.pairs;
     for (k, &(i, j)) in pairs.iter().enumerate() {
-        let lb = lower_bound(bodies, gdata, i, j);
+        let lb = lower_bound(bodies, gdata, i, j) - inf[i] - inf[j];
         gdata.lbs.push(lb);
         if lb < first_lb {
             first_lb = lb;
@@ -368,18 +343,17 @@ pub fn closest_of(
                 a: Party::Body(i),
                 b: Party::Body(j),
                 separation: s,
-                required: m,
+                required: m + inf[i] + inf[j],
             },
         );
     }
     // Obstacles against every moving body and the held object (bounding spheres first).
     let om = setup.obstacle_margin;
-    let obstacles: &[super::Obstacle] = if stat { &setup.obstacles } else { &[] };
-    for (k, ob) in obstacles.iter().enumerate() {
+    for (k, ob) in setup.obstacles.iter().enumerate() {
         for &i in &setup.obstacle_bodies {
             let b = &bodies[i];
-            let lb = (gdata.centers[i] - ob.bound_center).norm() - b.bound_radius - ob.bound_radius;
-            if lb - om >= best_c {
+            let lb = ob.lower_bound(&gdata.centers[i], b.bound_radius);
+            if lb - om - inf[i] >= best_c {
                 continue;
             }
             let s = separation(
@@ -397,13 +371,13 @@ pub fn closest_of(
                     a: Party::Body(i),
                     b: Party::Obstacle(k),
                     separation: s,
-                    required: om,
+                    required: om + inf[i],
                 },
             );
         }
         if let (Some(o), Some(op)) = (object, &object_pose) {
-            let om = if ob.region { rule.object_region } else { om };
-            let lb = (op.pos - ob.bound_center).norm() - o.bound_radius - ob.bound_radius;
+            let om = if ob.region { rule.object_region } else { om } + inf_o;
+            let lb = ob.lower_bound(&op.pos, o.bound_radius);
             if lb - om < best_c {
                 let s = separation(&o.core, 0.0, op, &ob.core, ob.radius, &ob.core_pose);
                 offer(
@@ -420,11 +394,12 @@ pub fn closest_of(
         }
     }
     // The held object against the arm.
-    if let (true, Some(o), Some(op)) = (moving, object, &object_pose) {
+    if let (Some(o), Some(op)) = (object, &object_pose) {
         for &i in &setup.object_bodies {
             let b = &bodies[i];
+            let required = m + inf[i] + inf_o;
             let lb = (gdata.centers[i] - op.pos).norm() - b.bound_radius - o.bound_radius;
-            if lb - m >= best_c {
+            if lb - required >= best_c {
                 continue;
             }
             let s = separation(&b.core, b.radius, &gdata.cores[i], &o.core, 0.0, op);
@@ -435,11 +410,12 @@ pub fn closest_of(
                     a: Party::Body(i),
                     b: Party::Object,
                     separation: s,
-                    required: m,
+                    required,
                 },
             );
         }
     }
+    gdata.inflate = inf;
     best
 }
 

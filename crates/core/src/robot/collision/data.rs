@@ -14,6 +14,11 @@ pub struct GeometryData {
     pub(crate) centers: Vec<Vec3>,
     /// Lower bounds of the checked pairs' distances.
     pub(crate) lbs: Vec<f64>,
+    /// Extra distance each body must keep, added to every pair's requirement (0 but while the
+    /// swept check certifies an interval: how far the body can move on it).
+    pub(crate) inflate: Vec<f64>,
+    /// The same for the held object.
+    pub(crate) inflate_object: f64,
 }
 
 impl GeometryData {
@@ -24,6 +29,8 @@ impl GeometryData {
             cores: vec![Pose::IDENTITY; n],
             centers: vec![Vec3::zeros(); n],
             lbs: Vec::with_capacity(n * n / 2 + 1),
+            inflate: vec![0.0; n],
+            inflate_object: 0.0,
         }
     }
 

@@ -25,9 +25,35 @@ pub struct Obstacle {
     pub(crate) radius: f64,
     /// World pose of the core.
     pub(crate) core_pose: Pose,
-    /// World centre and radius of the bounding sphere.
-    pub(crate) bound_center: Vec3,
-    pub(crate) bound_radius: f64,
+    /// The core's bounding box in the core frame (min, max corners): the broad phase's
+    /// bound, tight for boxes and boards where a sphere is not.
+    pub(crate) aabb: (Vec3, Vec3),
+}
+
+/// The bounding box of a core in its own frame.
+fn local_aabb(core: &Core) -> (Vec3, Vec3) {
+    match core {
+        Core::Point => (Vec3::zeros(), Vec3::zeros()),
+        Core::Segment { half } => (Vec3::new(0.0, 0.0, -half), Vec3::new(0.0, 0.0, *half)),
+        Core::Cuboid(c) => {
+            let h = Vec3::new(c.half_extents.x, c.half_extents.y, c.half_extents.z);
+            (-h, h)
+        }
+        Core::Cylinder(c) => {
+            let h = Vec3::new(c.radius, c.half_height, c.radius);
+            (-h, h)
+        }
+        Core::Convex(h) => {
+            let mut lo = Vec3::repeat(f64::INFINITY);
+            let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+            for p in h.points() {
+                let v = Vec3::new(p.x, p.y, p.z);
+                lo = lo.inf(&v);
+                hi = hi.sup(&v);
+            }
+            (lo, hi)
+        }
+    }
 }
 
 impl Obstacle {
@@ -42,8 +68,9 @@ impl Obstacle {
         if matches!(geometry, Geometry::Mesh { .. }) && hull.is_none() {
             return None;
         }
-        let (core, radius, core_offset, centre, bound_radius) = core_of(&geometry, hull);
+        let (core, radius, core_offset, _, _) = core_of(&geometry, hull);
         let core_pose = pose.mul(&core_offset);
+        let aabb = local_aabb(&core);
         Some(Self {
             id: id.into(),
             geometry,
@@ -51,10 +78,23 @@ impl Obstacle {
             region: false,
             core,
             radius,
-            bound_center: core_pose.transform_point(&centre),
             core_pose,
-            bound_radius,
+            aabb,
         })
+    }
+
+    /// A lower bound on the distance from a sphere (world centre `c`, radius `r`) to this
+    /// obstacle: the distance from `c` to the core's bounding box, less both radii.
+    #[inline]
+    pub(crate) fn lower_bound(&self, c: &Vec3, r: f64) -> f64 {
+        let p = self.core_pose.rot.transpose() * (c - self.core_pose.pos);
+        let (lo, hi) = &self.aabb;
+        let q = Vec3::new(
+            p.x.clamp(lo.x, hi.x),
+            p.y.clamp(lo.y, hi.y),
+            p.z.clamp(lo.z, hi.z),
+        );
+        (p - q).norm() - r - self.radius
     }
 
     /// This obstacle marked as the target region's furniture (or not).

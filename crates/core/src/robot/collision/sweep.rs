@@ -6,13 +6,13 @@
 //! Over a sub-interval `[s0, s1]` of a segment, no point of a moving body travels farther than
 //! `D = Σ_j e_j r_j` from where it was at `s0`, with `e_j = max |q_j(s) − q_j(s0)|` the joint's
 //! largest excursion there (exact for the cubic path, [`JointSpline::excursion`]) and `r_j`
-//! ([`SweepRadii`]) the largest distance from joint `j`'s axis to any point of any geometry
-//! beyond it (1 for a prismatic joint). A pair against the static world (the table, an
-//! obstacle) whose clearance at `s0` exceeds `D`, and a pair of two moving parties whose
-//! clearance exceeds `2D`, cannot touch on the sub-interval; otherwise it is halved, so a
-//! collision between two waypoints cannot be missed, and no fixed sub-sampling is involved.
+//! ([`SweepRadii`]) the largest distance from joint `j`'s axis to any point of the body (1 for
+//! a prismatic joint; 0 for a joint the body does not move with). A pair whose clearance at `s0`
+//! exceeds the sum of its two parties' bounds (a static party, the table or an obstacle: 0)
+//! cannot touch on the sub-interval; otherwise it is halved, so a collision between two
+//! waypoints cannot be missed, and no fixed sub-sampling is involved.
 
-use super::check::{Closest, FrameRule, HeldObject, Pairs, closest_of, place};
+use super::check::{Closest, FrameRule, HeldObject, closest, place};
 use super::{CollisionSetup, GeometryData, GeometryModel};
 use crate::math::spline::JointSpline;
 use crate::robot::model::JointKind;
@@ -22,22 +22,26 @@ use crate::robot::{Data, Model};
 /// certified is within a fraction of a micrometre of its requirement and is reported).
 pub const MAX_DEPTH: u32 = 20;
 
-/// Per joint, the largest distance from the joint's axis to any point of any body moving with
-/// it, and of the held object: `r_j` of the displacement bound.
+/// Per body and joint, the largest distance from the joint's axis to any point of the body
+/// (and of the held object): `r_j` of the displacement bound, 0 for a joint the body does not
+/// move with.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SweepRadii {
-    /// `r_j` (m per rad; 1 for a prismatic joint).
-    pub r: Vec<f64>,
+    dof: usize,
+    /// `r_{b,j}` per body (body-major; m per rad, 1 for a prismatic joint).
+    body: Vec<f64>,
+    /// `r_j` of the held object.
+    object: Vec<f64>,
 }
 
 impl SweepRadii {
-    /// The radii for `model`'s moving bodies and `object` (held at the TCP). Configuration-
+    /// The radii for `model`'s bodies and `object` (held at the TCP). Configuration-
     /// independent: the distance from joint `j`'s origin to joint `k`'s is at most the sum of
     /// the chain offsets between them (plus a prismatic joint's largest travel), and a body's
     /// points lie within its bounding sphere.
     pub fn new(model: &Model, geometry: &GeometryModel, object: Option<&HeldObject>) -> Self {
         let n = model.dof();
-        // reach[k] = Σ_{i ≤ k} offset_i: the chain length from the base to joint k's origin.
+        // reach[k] = Σ_{0 < i ≤ k} offset_i: the chain length from joint 0's origin to joint k's.
         let mut reach = vec![0.0; n];
         let mut acc = 0.0;
         for (k, j) in model.joints.iter().enumerate() {
@@ -49,38 +53,50 @@ impl SweepRadii {
                 acc += j.lower.abs().max(j.upper.abs());
             }
         }
-        let mut r = vec![0.0_f64; n];
-        let mut offer = |k: usize, radius: f64| {
-            for j in 0..=k {
-                r[j] = r[j].max(reach[k] - reach[j] + radius);
-            }
+        let row = |k: Option<usize>, radius: f64| -> Vec<f64> {
+            (0..n)
+                .map(|j| match k {
+                    Some(k) if j <= k => {
+                        if model.joints[j].kind == JointKind::Prismatic {
+                            1.0
+                        } else {
+                            reach[k] - reach[j] + radius
+                        }
+                    }
+                    _ => 0.0,
+                })
+                .collect()
         };
+        let mut body = Vec::with_capacity(geometry.bodies.len() * n);
         for b in &geometry.bodies {
-            if let Some(k) = b.after_joint {
-                let c = b.joint_from_core.transform_point(&b.bound_center);
-                offer(k, c.norm() + b.bound_radius);
+            let c = b.joint_from_core.transform_point(&b.bound_center);
+            body.extend(row(b.after_joint, c.norm() + b.bound_radius));
+        }
+        let object = match object {
+            Some(o) if n > 0 => {
+                let c = model.last_to_tcp.mul(&o.tcp_from_core).pos;
+                row(Some(n - 1), c.norm() + o.bound_radius)
             }
+            _ => vec![0.0; n],
+        };
+        Self {
+            dof: n,
+            body,
+            object,
         }
-        if let (Some(o), true) = (object, n > 0) {
-            let c = model.last_to_tcp.mul(&o.tcp_from_core).pos;
-            offer(n - 1, c.norm() + o.bound_radius);
-        }
-        for (rj, j) in r.iter_mut().zip(&model.joints) {
-            if j.kind == JointKind::Prismatic {
-                *rj = 1.0;
-            }
-        }
-        Self { r }
     }
 
-    /// The displacement bound `D` over `[s0, s1]` of segment `seg`.
+    /// The displacement bound of body `b` given the joints' excursions `e`.
     #[inline]
-    pub fn bound(&self, path: &JointSpline, seg: usize, s0: f64, s1: f64) -> f64 {
-        self.r
-            .iter()
-            .enumerate()
-            .map(|(j, r)| r * path.excursion(seg, j, s0, s1))
-            .sum()
+    pub fn body_bound(&self, b: usize, e: &[f64]) -> f64 {
+        let r = &self.body[b * self.dof..(b + 1) * self.dof];
+        r.iter().zip(e).map(|(r, e)| r * e).sum()
+    }
+
+    /// The displacement bound of the held object given the joints' excursions `e`.
+    #[inline]
+    pub fn object_bound(&self, e: &[f64]) -> f64 {
+        self.object.iter().zip(e).map(|(r, e)| r * e).sum()
     }
 }
 
@@ -94,10 +110,12 @@ pub struct SweptContact {
     pub closest: Closest,
 }
 
-/// Scratch of the swept check: the configuration buffer (no allocation per segment).
+/// Scratch of the swept check: the configuration and excursion buffers (no allocation per
+/// segment).
 #[derive(Clone, Debug)]
 pub struct SweepScratch {
     q: Vec<f64>,
+    e: Vec<f64>,
 }
 
 impl SweepScratch {
@@ -105,6 +123,7 @@ impl SweepScratch {
     pub fn new(model: &Model) -> Self {
         Self {
             q: vec![0.0; model.dof()],
+            e: vec![0.0; model.dof()],
         }
     }
 }
@@ -140,23 +159,27 @@ pub fn sweep_segment(
         path.position(seg, s0, &mut scratch.q);
         place(model, geometry, data, gdata, &scratch.q);
         evaluated += 1;
-        let st = closest_of(geometry, setup, object, rule, data, gdata, Pairs::Static);
-        let mv = closest_of(geometry, setup, object, rule, data, gdata, Pairs::Moving);
-        let cs = st.map_or(f64::INFINITY, |c| c.clearance());
-        let cm = mv.map_or(f64::INFINITY, |c| c.clearance());
-        let worst = match (st, mv) {
-            (Some(a), Some(b)) => Some(if cs <= cm { a } else { b }),
-            (a, b) => a.or(b),
-        };
-        let Some(w) = worst else {
-            return (tentative, evaluated);
+        // Certify [s0, s1] first: every pair keeps its requirement plus how far its parties
+        // can move there (a static party: 0). Only an interval that is not certified needs the
+        // plain distances at s0.
+        for (j, e) in scratch.e.iter_mut().enumerate() {
+            *e = path.excursion(seg, j, s0, s1);
+        }
+        for (b, inf) in gdata.inflate.iter_mut().enumerate() {
+            *inf = radii.body_bound(b, &scratch.e);
+        }
+        gdata.inflate_object = radii.object_bound(&scratch.e);
+        let certified = closest(geometry, setup, object, rule, data, gdata);
+        gdata.inflate.iter_mut().for_each(|x| *x = 0.0);
+        gdata.inflate_object = 0.0;
+        if certified.is_none_or(|c| c.clearance() > 0.0) {
+            continue;
+        }
+        let Some(w) = closest(geometry, setup, object, rule, data, gdata) else {
+            continue;
         };
         if w.clearance() < 0.0 {
             return (Some(SweptContact { s: s0, closest: w }), evaluated);
-        }
-        let d = radii.bound(path, seg, s0, s1);
-        if cs > d && cm > 2.0 * d {
-            continue;
         }
         if depth >= MAX_DEPTH {
             // Within a fraction of a micrometre of touching (the time of first contact, as
@@ -273,8 +296,8 @@ mod tests {
         assert!(none.is_none(), "{none:?}");
     }
 
-    /// The bound is certified: no point of any body moves farther than `D` over a random
-    /// sub-interval (bodies' bounding-sphere centres, sampled densely).
+    /// The bound is certified: no point of a body moves farther than its bound over a random
+    /// sub-interval (points of each body's bounding sphere, sampled densely).
     #[test]
     fn the_displacement_bound_holds() {
         use rand::{RngExt as _, SeedableRng as _};
@@ -300,7 +323,9 @@ mod tests {
             let h = path.duration(seg);
             let s0 = rng.random_range(0.0..h);
             let s1 = rng.random_range(s0..=h);
-            let d = radii.bound(&path, seg, s0, s1);
+            let e: Vec<f64> = (0..model.dof())
+                .map(|j| path.excursion(seg, j, s0, s1))
+                .collect();
             let mut q = vec![0.0; model.dof()];
             path.position(seg, s0, &mut q);
             place(&model, &geometry, &mut data, &mut g0, &q);
@@ -308,7 +333,8 @@ mod tests {
                 path.position(seg, s0 + (s1 - s0) * k as f64 / 200.0, &mut q);
                 place(&model, &geometry, &mut data, &mut g1, &q);
                 for (i, b) in geometry.bodies.iter().enumerate() {
-                    // Every vertex of the body's bounding box... its centre and 6 extreme points.
+                    let d = radii.body_bound(i, &e);
+                    // The bounding sphere's centre and its 6 extreme points along the axes.
                     for dir in [
                         Vec3::zeros(),
                         Vec3::x(),
