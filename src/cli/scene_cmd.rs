@@ -93,7 +93,7 @@ pub(crate) struct AddObstacleArgs {
 
 fn add_obstacle(a: &AddObstacleArgs) -> Result<()> {
     use super::args::{parse_list, parse_n, parse_pose};
-    use physv2a_core::scene::{ObstacleFile, PoseFile, SceneFile};
+    use physv2a_core::scene::{ObstacleFile, SceneFile};
     let text = physv2a_core::io::read_text(&a.scene)?;
     let src = a.scene.display().to_string();
     // Validated as it is before anything is added.
@@ -103,18 +103,7 @@ fn add_obstacle(a: &AddObstacleArgs) -> Result<()> {
         return add_moveit_scene(a, ms, file);
     }
     let pose = parse_pose("--pose", a.pose.as_deref().unwrap_or_default())?;
-    let mut o = ObstacleFile {
-        id: String::new(),
-        shape: String::new(),
-        pose: PoseFile::from_pose(&pose),
-        size_m: None,
-        radius_m: None,
-        length_m: None,
-        path: None,
-        scale: None,
-        decompose: None,
-        region: false,
-    };
+    let mut o = ObstacleFile::new("", "", &pose);
     if let Some(s) = &a.box_size {
         o.shape = "box".into();
         let v = parse_n("--box", s, 3, "SX,SY,SZ")?;
@@ -172,25 +161,14 @@ fn add_moveit_scene(
     ms: &std::path::Path,
     mut file: physv2a_core::scene::SceneFile,
 ) -> Result<()> {
-    use physv2a_core::scene::{ObstacleFile, PoseFile};
+    use physv2a_core::scene::ObstacleFile;
     use physv2a_interop::import::{SceneShape, parse_moveit_scene};
     let text = physv2a_core::io::read_text(ms)?;
     let scene = parse_moveit_scene(&text, &ms.display().to_string())?;
     let mut written = Vec::new();
     let result = (|| -> Result<usize> {
         for o in &scene.obstacles {
-            let mut f = ObstacleFile {
-                id: o.id.clone(),
-                shape: String::new(),
-                pose: PoseFile::from_pose(&o.pose),
-                size_m: None,
-                radius_m: None,
-                length_m: None,
-                path: None,
-                scale: None,
-                decompose: None,
-                region: false,
-            };
+            let mut f = ObstacleFile::new(o.id.clone(), "", &o.pose);
             match &o.shape {
                 SceneShape::Box(s) => (f.shape, f.size_m) = ("box".into(), Some(*s)),
                 SceneShape::Sphere(r) => (f.shape, f.radius_m) = ("sphere".into(), Some(*r)),

@@ -172,6 +172,12 @@ fn settings_out_of_range_are_refused_naming_the_key() {
         (r#"{"ik": {"home": [0, 0, 0]}}"#, "ik.home"),
         (r#"{"unknown_key": 1}"#, "unknown_key"),
         (r#"{"joint_limit_margin": 0.7}"#, "joint_limit_margin"),
+        (r#"{"collision": {"region_contact_m": 0.06}}"#, "collision.region_contact_m"),
+        (r#"{"collision": {"region_contact_m": -0.001}}"#, "collision.region_contact_m"),
+        (r#"{"collision": {"disabled_obstacles": [""]}}"#, "collision.disabled_obstacles[0]"),
+        // An id the scene does not have, naming the ones it has.
+        (r#"{"collision": {"disabled_obstacles": ["tray_rim_east", "shelf"]}}"#, "collision.disabled_obstacles[1]"),
+        (r#"{"collision": {"swept": 1}}"#, "swept"),
     ]
     .iter()
     .enumerate()

@@ -103,7 +103,8 @@ pub(crate) fn log_obstacle(
         }
     };
     log(&pose_transform(&pose_of(&o.pose)))?;
-    let label = format!("obstacle:{} ({})", o.id, o.shape);
+    // The id alone: a cell full of furniture stays readable.
+    let label = o.id.clone();
     let r = o.radius_m.unwrap_or(0.0) as f32;
     let l = o.length_m.unwrap_or(0.0) as f32;
     match o.shape.as_str() {

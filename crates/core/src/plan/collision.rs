@@ -138,7 +138,7 @@ fn checked_links(
 /// The scene's obstacles the gate checks: none with `collision.obstacles` off, else all but the
 /// ids in `collision.disabled_obstacles` (a decomposed mesh's parts `<id>#k` go with `<id>`).
 /// An id the scene does not have is bad input naming the settings entry.
-fn checked_obstacles(
+pub(crate) fn checked_obstacles(
     scene: &Scene,
     settings: &Settings,
     src: &str,

@@ -97,6 +97,9 @@ impl PlanContext {
         search: &MeshSearch,
     ) -> Result<Self> {
         let (spec, model, geometry) = scene.robot(base_dir, scene_src, search)?;
+        // Obstacle ids the settings turn off must be the scene's (named with the settings
+        // file; the run checks again for contexts built otherwise).
+        super::collision::checked_obstacles(scene, settings, settings_src)?;
         Self::new(
             spec,
             model,

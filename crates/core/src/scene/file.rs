@@ -248,3 +248,22 @@ pub struct ObstacleFile {
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub region: bool,
 }
+
+impl ObstacleFile {
+    /// An obstacle `id` of `shape` at `pose` with no size yet (the caller sets the fields its
+    /// shape needs).
+    pub fn new(id: impl Into<String>, shape: impl Into<String>, pose: &crate::math::Pose) -> Self {
+        Self {
+            id: id.into(),
+            shape: shape.into(),
+            pose: PoseFile::from_pose(pose),
+            size_m: None,
+            radius_m: None,
+            length_m: None,
+            path: None,
+            scale: None,
+            decompose: None,
+            region: false,
+        }
+    }
+}

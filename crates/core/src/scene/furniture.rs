@@ -8,7 +8,7 @@
 //! furniture's inner faces are the region box's faces. Only the parts around the region are
 //! modelled (a bookcase's sides and lower shelves, a table's other contents are not).
 
-use super::file::{ObstacleFile, PoseFile, RegionFile, RegionKind};
+use super::file::{ObstacleFile, RegionFile, RegionKind};
 use crate::math::{Mat3, Pose, Vec3, so3};
 
 /// A shelf board: 18 mm particle board.
@@ -38,16 +38,9 @@ pub const TRAY_RIM_M: f64 = 0.008;
 fn part(id: String, region: &Pose, centre: Vec3, rot: Mat3, size: [f64; 3]) -> ObstacleFile {
     let pose = region.mul(&Pose::new(rot, centre));
     ObstacleFile {
-        id,
-        shape: "box".into(),
-        pose: PoseFile::from_pose(&pose),
         size_m: Some(size),
-        radius_m: None,
-        length_m: None,
-        path: None,
-        scale: None,
-        decompose: None,
         region: true,
+        ..ObstacleFile::new(id, "box", &pose)
     }
 }
 
@@ -122,20 +115,15 @@ pub fn furniture(region: &RegionFile, pose: &Pose, table_z: f64) -> Vec<Obstacle
                 })
                 .collect();
             let floor = floor_m(region).max(BOWL_WALL_M);
+            let at = Pose::new(
+                pose.rot,
+                Vec3::new(pose.pos.x, pose.pos.y, bottom.max(table_z) + 0.5 * floor),
+            );
             out.push(ObstacleFile {
-                id: "bowl_floor".into(),
-                shape: "cylinder".into(),
-                pose: PoseFile::from_pose(&Pose::new(
-                    pose.rot,
-                    Vec3::new(pose.pos.x, pose.pos.y, bottom.max(table_z) + 0.5 * floor),
-                )),
-                size_m: None,
                 radius_m: Some(r + t),
                 length_m: Some(floor),
-                path: None,
-                scale: None,
-                decompose: None,
                 region: true,
+                ..ObstacleFile::new("bowl_floor", "cylinder", &at)
             });
             out
         }
