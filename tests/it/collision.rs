@@ -766,6 +766,28 @@ fn a_concave_mesh_obstacle_decomposes_into_convex_parts() {
         "{:?}",
         t.candidates[0].verdict
     );
+    // The exact triangle mesh (`convex: false`) lets it through too, as one obstacle.
+    let exact = serde_json::json!([{
+        "id": "channel", "shape": "mesh", "path": mesh, "convex": false,
+        "pose": {"position": [0, 0, 0], "quaternion_xyzw": [0, 0, 0, 1]}
+    }]);
+    let exact = with_obstacles(scene_with(flat, None), exact).unwrap();
+    assert_eq!(exact.obstacles.len(), 1);
+    let t = crate::planning::plan_with(&exact, &permissive(), Method::M2);
+    assert!(
+        t.candidates[0].verdict.passed(),
+        "{:?}",
+        t.candidates[0].verdict
+    );
+    // `convex: false` with `decompose: true` contradicts itself: refused naming the field.
+    let both = serde_json::json!([{
+        "id": "channel", "shape": "mesh", "path": mesh, "convex": false, "decompose": true,
+        "pose": {"position": [0, 0, 0], "quaternion_xyzw": [0, 0, 0, 1]}
+    }]);
+    let e = with_obstacles(scene_with(flat, None), both)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("obstacles[0].convex"), "{e}");
 }
 
 #[test]

@@ -377,6 +377,7 @@ impl CollisionContext {
                     data,
                     &mut probe.gdata,
                     scratch,
+                    Some(c.clearance()),
                 );
                 tr.swept_evaluations.push(n);
                 if let Some(h) = hit

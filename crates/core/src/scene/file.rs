@@ -241,6 +241,10 @@ pub struct ObstacleFile {
     /// `<id>#0`, `<id>#1`, ...
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub decompose: Option<bool>,
+    /// Mesh: `false` checks the exact triangle mesh (distances to its surface) instead of its
+    /// convex hull (the default, `true`); not with `decompose`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub convex: Option<bool>,
     /// Part of the task's target region's own furniture (the shelf around the slot, the bowl's
     /// wall, the block around the hole, the tray): during target arrival the held object may
     /// touch it, up to `collision.region_contact_m` deep (docs/SCENE.md, "Task-implied
@@ -263,6 +267,7 @@ impl ObstacleFile {
             path: None,
             scale: None,
             decompose: None,
+            convex: None,
             region: false,
         }
     }

@@ -167,6 +167,40 @@ fn obstacles(file: &SceneFile, src: &str, warnings: &mut Vec<String>) -> Result<
                     ));
                 }
                 let search = crate::robot::collision::MeshSearch::default();
+                if o.convex == Some(false) {
+                    if o.decompose == Some(true) {
+                        return Err(err(
+                            src,
+                            &f("convex"),
+                            "false (the exact mesh) contradicts decompose: true (convex parts)",
+                        ));
+                    }
+                    let (resolved, soup) = crate::robot::collision::mesh::load_triangles(
+                        path,
+                        base.as_deref(),
+                        &search,
+                        scale,
+                    )
+                    .map_err(|e| mesh_err(src, &f("path"), &o.id, path, &e))?;
+                    let g = Geometry::Mesh {
+                        filename: path.to_owned(),
+                        resolved: resolved.display().to_string(),
+                        scale,
+                        hull_vertices: soup.0.len(),
+                    };
+                    out.push(
+                        Obstacle::trimesh(o.id.clone(), g, pose, soup)
+                            .ok_or_else(|| {
+                                err(
+                                    src,
+                                    &f("path"),
+                                    format!("obstacle \"{}\": the mesh has no triangle", o.id),
+                                )
+                            })?
+                            .in_region(o.region),
+                    );
+                    continue;
+                }
                 if o.decompose == Some(true) {
                     use crate::robot::collision::mesh;
                     let (resolved, (pts, tris)) =

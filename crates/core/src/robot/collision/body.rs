@@ -97,6 +97,9 @@ pub(crate) enum Core {
     Cylinder(Cylinder),
     /// A convex hull.
     Convex(Arc<ConvexPolyhedron>),
+    /// An exact triangle mesh (an obstacle with `convex: false`): distances are to its
+    /// surface, and a body inside a closed mesh but touching no triangle is not in contact.
+    TriMesh(Arc<parry3d_f64::shape::TriMesh>),
 }
 
 impl Core {
@@ -107,6 +110,10 @@ impl Core {
                 let (v, f) = h.to_trimesh();
                 Some((v.iter().map(|p| [p.x, p.y, p.z]).collect(), f))
             }
+            Self::TriMesh(m) => Some((
+                m.vertices().iter().map(|p| [p.x, p.y, p.z]).collect(),
+                m.indices().to_vec(),
+            )),
             _ => None,
         }
     }
@@ -119,6 +126,7 @@ impl Core {
             Self::Cuboid(c) => Some(c),
             Self::Cylinder(c) => Some(c),
             Self::Convex(c) => Some(c.as_ref()),
+            Self::TriMesh(m) => Some(m.as_ref()),
         }
     }
 }

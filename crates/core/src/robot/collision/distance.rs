@@ -152,6 +152,22 @@ pub(crate) fn above_table(core: &Core, r: f64, p: &Pose, table_z: f64) -> Separa
                 Core::Cuboid(c) => c,
                 Core::Cylinder(c) => c,
                 Core::Convex(c) => c.as_ref(),
+                Core::TriMesh(m) => {
+                    // The lowest vertex (a mesh is no support map; obstacles are never checked
+                    // against the table, robot bodies are never meshes of this kind).
+                    let q = to_parry(p);
+                    let low = m
+                        .vertices()
+                        .iter()
+                        .map(|v| q.transform_point(*v))
+                        .min_by(|a, b| a.z.total_cmp(&b.z))
+                        .unwrap_or(PVec::ZERO);
+                    return Separation {
+                        distance: low.z - r - table_z,
+                        point_a: arr(PVec::new(low.x, low.y, low.z - r)),
+                        point_b: [low.x, low.y, table_z],
+                    };
+                }
                 Core::Point | Core::Segment { .. } => unreachable!("handled above"),
             };
             sm.support_point(&to_parry(p), -PVec::Z)

@@ -43,6 +43,16 @@ fn local_aabb(core: &Core) -> (Vec3, Vec3) {
             let h = Vec3::new(c.radius, c.half_height, c.radius);
             (-h, h)
         }
+        Core::TriMesh(m) => {
+            let mut lo = Vec3::repeat(f64::INFINITY);
+            let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+            for p in m.vertices() {
+                let v = Vec3::new(p.x, p.y, p.z);
+                lo = lo.inf(&v);
+                hi = hi.sup(&v);
+            }
+            (lo, hi)
+        }
         Core::Convex(h) => {
             let mut lo = Vec3::repeat(f64::INFINITY);
             let mut hi = Vec3::repeat(f64::NEG_INFINITY);
@@ -97,6 +107,30 @@ impl Obstacle {
         (p - q).norm() - r - self.radius
     }
 
+    /// An exact triangle-mesh obstacle (`convex: false`) of `triangles` (obstacle frame).
+    /// Returns `None` for a mesh parry cannot index (no triangle).
+    pub fn trimesh(
+        id: impl Into<String>,
+        geometry: Geometry,
+        pose: Pose,
+        triangles: super::mesh::TriangleSoup,
+    ) -> Option<Self> {
+        let (v, t) = triangles;
+        let mesh = parry3d_f64::shape::TriMesh::new(v, t).ok()?;
+        let core = Core::TriMesh(Arc::new(mesh));
+        let aabb = local_aabb(&core);
+        Some(Self {
+            id: id.into(),
+            geometry,
+            pose,
+            region: false,
+            core,
+            radius: 0.0,
+            core_pose: pose,
+            aabb,
+        })
+    }
+
     /// This obstacle marked as the target region's furniture (or not).
     pub fn in_region(mut self, region: bool) -> Self {
         self.region = region;
@@ -111,5 +145,65 @@ impl Obstacle {
     /// A mesh obstacle's hull as vertices and triangles (obstacle frame), for drawing.
     pub fn hull_triangles(&self) -> Option<HullTriangles> {
         self.core.hull_triangles()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::collision::distance::separation;
+
+    /// A box as an exact triangle mesh measures what the box primitive measures from outside.
+    #[test]
+    fn an_exact_mesh_box_agrees_with_the_primitive() {
+        let h = [0.2, 0.1, 0.05];
+        let v: Vec<parry3d_f64::math::Vector> = (0..8)
+            .map(|k| {
+                let s = |b: usize| if k >> b & 1 == 1 { 1.0 } else { -1.0 };
+                parry3d_f64::math::Vector::new(s(0) * h[0], s(1) * h[1], s(2) * h[2])
+            })
+            .collect();
+        // Two triangles per face, outward.
+        let t: Vec<[u32; 3]> = vec![
+            [0, 2, 1],
+            [1, 2, 3],
+            [4, 5, 6],
+            [5, 7, 6],
+            [0, 1, 4],
+            [1, 5, 4],
+            [2, 6, 3],
+            [3, 6, 7],
+            [0, 4, 2],
+            [2, 4, 6],
+            [1, 3, 5],
+            [3, 7, 5],
+        ];
+        let pose = Pose::new(
+            crate::math::so3::exp(&Vec3::new(0.1, 0.2, 0.3)),
+            Vec3::new(0.4, -0.1, 0.2),
+        );
+        let g = Geometry::Box {
+            size: [2.0 * h[0], 2.0 * h[1], 2.0 * h[2]],
+        };
+        let prim = Obstacle::new("b", g.clone(), pose, None).unwrap();
+        let mesh = Obstacle::trimesh("m", g, pose, (v, t)).unwrap();
+        let ball = Core::Point;
+        for k in 0..50 {
+            let a = k as f64 * 0.7;
+            let c = Vec3::new(
+                0.4 + 0.5 * a.cos(),
+                -0.1 + 0.5 * a.sin(),
+                0.2 + 0.3 * (1.3 * a).sin(),
+            );
+            let at = Pose::new(crate::math::Mat3::identity(), c);
+            let dp = separation(&ball, 0.02, &at, &prim.core, prim.radius, &prim.core_pose);
+            let dm = separation(&ball, 0.02, &at, &mesh.core, mesh.radius, &mesh.core_pose);
+            assert!(dp.distance > 0.0);
+            assert!(
+                (dp.distance - dm.distance).abs() < 1e-9,
+                "{k}: {dp:?} vs {dm:?}"
+            );
+            assert!(mesh.lower_bound(&c, 0.02) <= dm.distance + 1e-12);
+        }
     }
 }

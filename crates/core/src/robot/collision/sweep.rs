@@ -129,7 +129,9 @@ impl SweepScratch {
 }
 
 /// Checks segment `seg` of `path` under `rule` by conservative advancement, depth first, so
-/// the contact returned is the earliest found. Returns it (or `None`: the whole segment keeps
+/// the contact returned is the earliest found. `start_clearance`, when known, is the smallest
+/// clearance at the segment's first waypoint under `rule` (the waypoint check's): a segment
+/// whose every party moves less than half of it is certified without a query. Returns it (or `None`: the whole segment keeps
 /// every clearance) and the number of configurations evaluated. Leaves `data` and `gdata` at
 /// the last configuration evaluated.
 #[allow(clippy::too_many_arguments)]
@@ -145,8 +147,23 @@ pub fn sweep_segment(
     data: &mut Data,
     gdata: &mut GeometryData,
     scratch: &mut SweepScratch,
+    start_clearance: Option<f64>,
 ) -> (Option<SweptContact>, u32) {
     let h = path.duration(seg);
+    // The whole segment at once from the clearance already known at its first waypoint: no
+    // pair can close by more than twice the largest motion bound of any party.
+    if let Some(c) = start_clearance {
+        for (j, e) in scratch.e.iter_mut().enumerate() {
+            *e = path.excursion(seg, j, 0.0, h);
+        }
+        let mut worst = radii.object_bound(&scratch.e);
+        for b in 0..gdata.inflate.len() {
+            worst = worst.max(radii.body_bound(b, &scratch.e));
+        }
+        if c > 2.0 * worst {
+            return (None, 1);
+        }
+    }
     // Depth-first stack of (s0, s1, depth): at most MAX_DEPTH + 1 entries.
     let mut stack = [(0.0_f64, 0.0_f64, 0_u32); MAX_DEPTH as usize + 2];
     stack[0] = (0.0, h, 0);
@@ -279,7 +296,7 @@ mod tests {
                    gdata: &mut GeometryData,
                    scratch: &mut SweepScratch| {
             sweep_segment(
-                &model, &geometry, setup, None, &rule, &radii, &path, 0, data, gdata, scratch,
+                &model, &geometry, setup, None, &rule, &radii, &path, 0, data, gdata, scratch, None,
             )
         };
         let (hit, evaluated) = run(&setup, &mut data, &mut gdata, &mut scratch);
