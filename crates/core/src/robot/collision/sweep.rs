@@ -32,6 +32,15 @@ pub struct SweepRadii {
     body: Vec<f64>,
     /// `r_j` of the held object.
     object: Vec<f64>,
+    /// Per joint, the a-priori bound on how far its origin can move per radian of each
+    /// earlier joint (`reach[j] − reach[i]`), row-major `dof × dof`.
+    origin: Vec<f64>,
+    /// Per body: its bounding radius, or `None` when it does not move.
+    moving: Vec<Option<f64>>,
+    /// The held object's bounding radius.
+    object_radius: f64,
+    /// Prismatic joints (their bound is the travel itself, never tightened).
+    prismatic: Vec<bool>,
 }
 
 impl SweepRadii {
@@ -72,18 +81,95 @@ impl SweepRadii {
             let c = b.joint_from_core.transform_point(&b.bound_center);
             body.extend(row(b.after_joint, c.norm() + b.bound_radius));
         }
-        let object = match object {
+        let object_row = match object {
             Some(o) if n > 0 => {
                 let c = model.last_to_tcp.mul(&o.tcp_from_core).pos;
                 row(Some(n - 1), c.norm() + o.bound_radius)
             }
             _ => vec![0.0; n],
         };
+        let mut origin = vec![0.0; n * n];
+        for j in 0..n {
+            for i in 0..j {
+                origin[j * n + i] = if model.joints[i].kind == JointKind::Prismatic {
+                    1.0
+                } else {
+                    reach[j] - reach[i]
+                };
+            }
+        }
         Self {
             dof: n,
             body,
-            object,
+            object: object_row,
+            origin,
+            moving: geometry
+                .bodies
+                .iter()
+                .map(|b| b.after_joint.map(|_| b.bound_radius))
+                .collect(),
+            object_radius: object.map_or(0.0, |o| o.bound_radius),
+            prismatic: model
+                .joints
+                .iter()
+                .map(|j| j.kind == JointKind::Prismatic)
+                .collect(),
         }
+    }
+
+    /// Each moving party's displacement bound over an interval with joint excursions `e`,
+    /// tightened by the configuration at its start (placed in `data`, `gdata`): the distance
+    /// from a point to joint `j`'s axis during the interval is at most its distance to joint
+    /// `j`'s origin at the start, plus how far the point and the origin can move at all (the
+    /// configuration-independent bounds). Writes the bounds into `gdata`'s inflation.
+    pub(crate) fn inflate(
+        &self,
+        data: &Data,
+        gdata: &mut GeometryData,
+        object_centre: Option<crate::math::Vec3>,
+        e: &[f64],
+    ) {
+        let n = self.dof;
+        // How far each joint's origin can move.
+        let mut om = [0.0_f64; 16];
+        let fast = n <= om.len();
+        if fast {
+            for (j, m) in om.iter_mut().enumerate().take(n) {
+                *m = (0..j).map(|i| self.origin[j * n + i] * e[i]).sum();
+            }
+        }
+        let bound = |row: &[f64], c: &crate::math::Vec3, radius: f64| -> f64 {
+            let loose: f64 = row.iter().zip(e).map(|(r, e)| r * e).sum();
+            if !fast {
+                return loose;
+            }
+            let mut tight = 0.0;
+            for j in 0..n {
+                if e[j] == 0.0 || row[j] == 0.0 {
+                    continue;
+                }
+                if self.prismatic[j] {
+                    tight += e[j] * row[j];
+                    continue;
+                }
+                let near = (c - data.frames[j].pos).norm() + radius + loose + om[j];
+                tight += e[j] * row[j].min(near);
+            }
+            tight.min(loose)
+        };
+        for (b, m) in self.moving.iter().enumerate() {
+            gdata.inflate[b] = match m {
+                Some(radius) => {
+                    let row = &self.body[b * n..(b + 1) * n];
+                    bound(row, &gdata.centers[b], *radius)
+                }
+                None => 0.0,
+            };
+        }
+        gdata.inflate_object = match object_centre {
+            Some(c) => bound(&self.object, &c, self.object_radius),
+            None => 0.0,
+        };
     }
 
     /// The displacement bound of body `b` given the joints' excursions `e`.
@@ -182,10 +268,8 @@ pub fn sweep_segment(
         for (j, e) in scratch.e.iter_mut().enumerate() {
             *e = path.excursion(seg, j, s0, s1);
         }
-        for (b, inf) in gdata.inflate.iter_mut().enumerate() {
-            *inf = radii.body_bound(b, &scratch.e);
-        }
-        gdata.inflate_object = radii.object_bound(&scratch.e);
+        let object_centre = object.map(|o| data.tcp.mul(&o.tcp_from_core).pos);
+        radii.inflate(data, gdata, object_centre, &scratch.e);
         let certified = closest(geometry, setup, object, rule, data, gdata);
         gdata.inflate.iter_mut().for_each(|x| *x = 0.0);
         gdata.inflate_object = 0.0;
@@ -346,6 +430,12 @@ mod tests {
             let mut q = vec![0.0; model.dof()];
             path.position(seg, s0, &mut q);
             place(&model, &geometry, &mut data, &mut g0, &q);
+            // The bound tightened by the start configuration holds too, and is no looser.
+            radii.inflate(&data, &mut g0, None, &e);
+            let tight = g0.inflate.clone();
+            for (i, t) in tight.iter().enumerate() {
+                assert!(*t <= radii.body_bound(i, &e) + 1e-12);
+            }
             for k in 0..=200 {
                 path.position(seg, s0 + (s1 - s0) * k as f64 / 200.0, &mut q);
                 place(&model, &geometry, &mut data, &mut g1, &q);
@@ -366,6 +456,11 @@ mod tests {
                             - g0.cores[i].transform_point(&p))
                         .norm();
                         assert!(moved <= d + 1e-9, "body {i} moved {moved} > bound {d}");
+                        assert!(
+                            moved <= tight[i] + 1e-9,
+                            "body {i} moved {moved} > tightened bound {}",
+                            tight[i]
+                        );
                     }
                 }
             }
