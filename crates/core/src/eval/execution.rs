@@ -14,9 +14,13 @@
 //!   contact (signed distance < 0) between enabled robot pairs, a moving body and the table, or
 //!   the held object and the arm or the table — the contact the task implies excepted as in the
 //!   gate's `collision` stage (tool and object down to −`collision.table_margin_m` during
-//!   departure and arrival, the object below the table at a hole or slot). This is physical
-//!   contact, checked whatever `collision_stage` says: the stage's margins are the gate's
-//!   safety, contact is the failure.
+//!   departure and arrival, the object below the table at a hole or slot; the held object in
+//!   its region's furniture up to `collision.region_contact_m` during arrival), and no
+//!   configuration *between* executed frames is either: the arm follows the path model (the
+//!   clamped joint spline through the executed frames), checked by the swept check. Touching an
+//!   obstacle is failure kind `obstacle`. This is physical contact, checked whatever
+//!   `collision_stage` (or `collision.obstacles`, `disabled_obstacles`, `swept`) says: the
+//!   stage's margins are the gate's safety, contact is the failure.
 //! - **Task** succeeds when, in addition, the object's final pose (carried rigidly by the
 //!   executed TCP) meets the task's criterion on its critical axes: peg — lateral offset and
 //!   tilt in the hole; bowl — centre inside the rim; book — every corner inside the slot;
@@ -277,6 +281,73 @@ fn placement(scene: &Scene, obj: &Pose) -> Result<(), String> {
     }
 }
 
+/// The first contact between two executed waypoints (the swept check on the spline through
+/// them, the execution's contact rule: no margins), as a failed outcome.
+fn swept_contact(
+    model: &Model,
+    cc: &crate::plan::collision::CollisionContext,
+    setup: &robot::collision::CollisionSetup,
+    probe: &mut crate::plan::collision::CollisionProbe,
+    times: &[f64],
+    executed: &[Vec<f64>],
+) -> Option<Outcome> {
+    use robot::collision::sweep::{SweepRadii, SweepScratch, sweep_segment};
+    if executed.len() < 2 || executed.len() != times.len() {
+        return None;
+    }
+    let path = crate::math::spline::JointSpline::new(times, executed).ok()?;
+    let radii = SweepRadii::new(model, &cc.geometry, probe.held.as_ref());
+    let mut scratch = SweepScratch::new(model);
+    let mut data = Data::new(model);
+    let mut gdata = robot::collision::GeometryData::new(&cc.geometry);
+    for seg in 0..path.segments() {
+        let gate = cc.rule(seg);
+        let rule = robot::collision::FrameRule {
+            tool_table: gate.tool_table.min(0.0),
+            object_table: gate.object_table.map(|r| r.min(0.0)),
+            object_region: gate.object_region.min(0.0),
+        };
+        let (hit, _) = sweep_segment(
+            model,
+            &cc.geometry,
+            setup,
+            probe.held.as_ref(),
+            &rule,
+            &radii,
+            &path,
+            seg,
+            &mut data,
+            &mut gdata,
+            &mut scratch,
+            None,
+        );
+        if let Some(h) = hit.filter(|h| h.s > 0.0) {
+            let name = |p: robot::collision::Party| match p {
+                robot::collision::Party::Body(i) => cc.labels[i].clone(),
+                robot::collision::Party::Object => "object".into(),
+                robot::collision::Party::Table => "table".into(),
+                robot::collision::Party::Obstacle(k) => setup.obstacles[k].label(),
+            };
+            let w = h.closest;
+            let furniture = matches!(w.a, robot::collision::Party::Obstacle(_))
+                || matches!(w.b, robot::collision::Party::Obstacle(_));
+            return Some(Outcome::fail(
+                true,
+                false,
+                if furniture { "obstacle" } else { "collision" },
+                format!(
+                    "between frames {seg} and {}: {} touches {} ({:.1} mm)",
+                    seg + 1,
+                    name(w.a),
+                    name(w.b),
+                    w.separation.distance * 1e3
+                ),
+            ));
+        }
+    }
+    None
+}
+
 /// Executes the trace's method once with tracking-noise seed `seed`.
 pub fn execute(
     scene: &Scene,
@@ -356,6 +427,7 @@ pub fn execute(
     let ik = &s.ik;
     let mut grasped = false;
     let mut prev: Option<Vec<f64>> = None;
+    let mut executed: Vec<Vec<f64>> = Vec::with_capacity(n);
     let mut last_tcp = Pose::IDENTITY;
     for t in 0..n {
         if t > 0 {
@@ -462,8 +534,16 @@ pub fn execute(
                 );
             }
         }
+        executed.push(q.clone());
         prev = Some(q);
         last_tcp = fk;
+    }
+    // Between the waypoints the arm follows the path model (the clamped joint spline through
+    // what it executed, docs/ARCHITECTURE.md): contact there fails the trial too.
+    if let (Some((cc, setup)), Some(probe)) = (&contact, probe.as_mut())
+        && let Some(contact) = swept_contact(model, cc, setup, probe, &scene.times, &executed)
+    {
+        return contact;
     }
     // The object rides rigidly in the gripper: object = TCP · (grasp⁻¹ · object₀).
     let g = &scene.grasps[c.id].pose;
