@@ -322,12 +322,7 @@ fn swept_contact(
             None,
         );
         if let Some(h) = hit.filter(|h| h.s > 0.0) {
-            let name = |p: robot::collision::Party| match p {
-                robot::collision::Party::Body(i) => cc.labels[i].clone(),
-                robot::collision::Party::Object => "object".into(),
-                robot::collision::Party::Table => "table".into(),
-                robot::collision::Party::Obstacle(k) => setup.obstacles[k].label(),
-            };
+            let name = |p| cc.name(p);
             let w = h.closest;
             let furniture = matches!(w.a, robot::collision::Party::Obstacle(_))
                 || matches!(w.b, robot::collision::Party::Obstacle(_));
@@ -502,12 +497,7 @@ pub fn execute(
             if let Some(w) = probe.closest_after_fk(&cc.geometry, setup, &rule, &data)
                 && w.clearance() < 0.0
             {
-                let name = |p: robot::collision::Party| match p {
-                    robot::collision::Party::Body(i) => cc.labels[i].clone(),
-                    robot::collision::Party::Object => "object".into(),
-                    robot::collision::Party::Table => "table".into(),
-                    robot::collision::Party::Obstacle(k) => setup.obstacles[k].label(),
-                };
+                let name = |p| cc.name(p);
                 let furniture = matches!(w.a, robot::collision::Party::Obstacle(_))
                     || matches!(w.b, robot::collision::Party::Obstacle(_));
                 return Outcome::fail(

@@ -294,7 +294,8 @@ impl CollisionContext {
         [pose(c.a), pose(c.b)]
     }
 
-    fn name(&self, p: Party) -> String {
+    /// The label of a party in reasons: a body label, `object`, `table` or `obstacle:<id>`.
+    pub(crate) fn name(&self, p: Party) -> String {
         match p {
             Party::Body(i) => self.labels[i].clone(),
             Party::Object => "object".into(),

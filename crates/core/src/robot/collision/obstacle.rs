@@ -30,6 +30,18 @@ pub struct Obstacle {
     pub(crate) aabb: (Vec3, Vec3),
 }
 
+/// The smallest box around `points` (min, max corners).
+fn corners<'a>(points: impl Iterator<Item = &'a parry3d_f64::math::Vector>) -> (Vec3, Vec3) {
+    let mut lo = Vec3::repeat(f64::INFINITY);
+    let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+    for p in points {
+        let v = Vec3::new(p.x, p.y, p.z);
+        lo = lo.inf(&v);
+        hi = hi.sup(&v);
+    }
+    (lo, hi)
+}
+
 /// The bounding box of a core in its own frame.
 fn local_aabb(core: &Core) -> (Vec3, Vec3) {
     match core {
@@ -43,26 +55,8 @@ fn local_aabb(core: &Core) -> (Vec3, Vec3) {
             let h = Vec3::new(c.radius, c.half_height, c.radius);
             (-h, h)
         }
-        Core::TriMesh(m) => {
-            let mut lo = Vec3::repeat(f64::INFINITY);
-            let mut hi = Vec3::repeat(f64::NEG_INFINITY);
-            for p in m.vertices() {
-                let v = Vec3::new(p.x, p.y, p.z);
-                lo = lo.inf(&v);
-                hi = hi.sup(&v);
-            }
-            (lo, hi)
-        }
-        Core::Convex(h) => {
-            let mut lo = Vec3::repeat(f64::INFINITY);
-            let mut hi = Vec3::repeat(f64::NEG_INFINITY);
-            for p in h.points() {
-                let v = Vec3::new(p.x, p.y, p.z);
-                lo = lo.inf(&v);
-                hi = hi.sup(&v);
-            }
-            (lo, hi)
-        }
+        Core::TriMesh(m) => corners(m.vertices().iter()),
+        Core::Convex(h) => corners(h.points().iter()),
     }
 }
 
