@@ -258,12 +258,27 @@ pub fn closest(
     data: &Data,
     gdata: &mut GeometryData,
 ) -> Option<Closest> {
+    closest_below(geometry, setup, object, rule, data, gdata, f64::INFINITY)
+}
+
+/// [`closest`] among the pairs whose clearance is below `below` (`None`: every pair keeps at
+/// least `below`). With `below` near 0 this is a decision query: the bounds skip every pair
+/// they certify, and only pairs that may violate are measured exactly.
+pub fn closest_below(
+    geometry: &GeometryModel,
+    setup: &CollisionSetup,
+    object: Option<&HeldObject>,
+    rule: &FrameRule,
+    data: &Data,
+    gdata: &mut GeometryData,
+    below: f64,
+) -> Option<Closest> {
     let bodies = &geometry.bodies;
     // Per-body extra requirements (the swept check's motion bounds; 0 otherwise).
     let inf = std::mem::take(&mut gdata.inflate);
     let inf_o = gdata.inflate_object;
     let mut best: Option<Closest> = None;
-    let mut best_c = f64::INFINITY;
+    let mut best_c = below;
     let offer = |best: &mut Option<Closest>, best_c: &mut f64, c: Closest| {
         let v = c.clearance();
         if v < *best_c {

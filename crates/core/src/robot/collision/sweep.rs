@@ -12,7 +12,7 @@
 //! cannot touch on the sub-interval; otherwise it is halved, so a collision between two
 //! waypoints cannot be missed, and no fixed sub-sampling is involved.
 
-use super::check::{Closest, FrameRule, HeldObject, closest, place};
+use super::check::{Closest, FrameRule, HeldObject, closest, closest_below, place};
 use super::{CollisionSetup, GeometryData, GeometryModel};
 use crate::math::spline::JointSpline;
 use crate::robot::model::JointKind;
@@ -21,6 +21,10 @@ use crate::robot::{Data, Model};
 /// Halvings of a segment at most (2⁻²⁰ of it; below, a pair whose clearance still cannot be
 /// certified is within a fraction of a micrometre of its requirement and is reported).
 pub const MAX_DEPTH: u32 = 20;
+
+/// An interval is certified when every inflated clearance is at least this (m): positive, so
+/// a bound that is exactly tight never certifies a touch.
+const CERTIFY_EPS: f64 = 1e-12;
 
 /// Per body and joint, the largest distance from the joint's axis to any point of the body
 /// (and of the held object): `r_j` of the displacement bound, 0 for a joint the body does not
@@ -270,10 +274,11 @@ pub fn sweep_segment(
         }
         let object_centre = object.map(|o| data.tcp.mul(&o.tcp_from_core).pos);
         radii.inflate(data, gdata, object_centre, &scratch.e);
-        let certified = closest(geometry, setup, object, rule, data, gdata);
+        // A decision query: is any inflated clearance not positive?
+        let violated = closest_below(geometry, setup, object, rule, data, gdata, CERTIFY_EPS);
         gdata.inflate.iter_mut().for_each(|x| *x = 0.0);
         gdata.inflate_object = 0.0;
-        if certified.is_none_or(|c| c.clearance() > 0.0) {
+        if violated.is_none() {
             continue;
         }
         let Some(w) = closest(geometry, setup, object, rule, data, gdata) else {
@@ -395,6 +400,92 @@ mod tests {
         assert!(evaluated > 2 && evaluated < 2000, "{evaluated} evaluations");
         let (none, _) = run(&empty, &mut data, &mut gdata, &mut scratch);
         assert!(none.is_none(), "{none:?}");
+    }
+
+    /// What the swept check certifies is clear is clear: random segments around a board and the
+    /// table, each certified one sampled densely without a contact, each contact found real.
+    #[test]
+    fn certified_segments_have_no_contact_between_their_waypoints() {
+        use rand::{RngExt as _, SeedableRng as _};
+        let (model, geometry) = robot(
+            include_str!("../../../../../assets/robots/rm75.urdf"),
+            "rm75",
+            "link_7",
+        );
+        let board = Obstacle::new(
+            "board",
+            Geometry::Box {
+                size: [0.3, 0.01, 0.3],
+            },
+            Pose::new(crate::math::Mat3::identity(), Vec3::new(0.4, 0.0, 0.3)),
+            None,
+        )
+        .unwrap();
+        let checked = geometry.allowed_collisions().checked_links().to_vec();
+        let setup = CollisionSetup::new(&model, &geometry, &checked, 0.0, 0.005, 0.01)
+            .with_obstacles(vec![board], 0.01);
+        let rule = FrameRule {
+            tool_table: 0.01,
+            object_table: None,
+            object_region: 0.01,
+        };
+        let radii = SweepRadii::new(&model, &geometry, None);
+        let mut scratch = SweepScratch::new(&model);
+        let (mut data, mut gdata) = (Data::new(&model), GeometryData::new(&geometry));
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mid = [0.0, 0.6, 0.0, 1.2, 0.0, 0.8, 0.0];
+        let (mut certified, mut found) = (0, 0);
+        for _ in 0..150 {
+            let w: Vec<Vec<f64>> = (0..2)
+                .map(|_| {
+                    mid.iter()
+                        .map(|m| m + rng.random_range(-0.7..0.7))
+                        .collect()
+                })
+                .collect();
+            let path = JointSpline::new(&[0.0, 1.0], &w).unwrap();
+            let mut q = vec![0.0; 7];
+            place(&model, &geometry, &mut data, &mut gdata, &w[0]);
+            let Some(c0) = closest(&geometry, &setup, None, &rule, &data, &mut gdata) else {
+                continue;
+            };
+            if c0.clearance() < 0.0 {
+                continue;
+            }
+            let (hit, _) = sweep_segment(
+                &model,
+                &geometry,
+                &setup,
+                None,
+                &rule,
+                &radii,
+                &path,
+                0,
+                &mut data,
+                &mut gdata,
+                &mut scratch,
+                Some(c0.clearance()),
+            );
+            match hit {
+                None => {
+                    certified += 1;
+                    for k in 0..=400 {
+                        path.position(0, k as f64 / 400.0, &mut q);
+                        place(&model, &geometry, &mut data, &mut gdata, &q);
+                        let c = closest(&geometry, &setup, None, &rule, &data, &mut gdata).unwrap();
+                        assert!(c.clearance() >= -1e-9, "certified but {c:?} at {k}/400");
+                    }
+                }
+                Some(h) => {
+                    found += 1;
+                    assert!(h.closest.clearance() < 1e-6, "{h:?}");
+                }
+            }
+        }
+        assert!(
+            certified > 10 && found > 10,
+            "{certified} certified, {found} found"
+        );
     }
 
     /// The bound is certified: no point of a body moves farther than its bound over a random
