@@ -373,7 +373,7 @@ impl Default for CollisionSettings {
             obstacle_margin_m: 0.01,
             obstacles: true,
             disabled_obstacles: Vec::new(),
-            region_contact_m: 0.01,
+            region_contact_m: crate::scene::furniture::REGION_CONTACT_M,
             swept: true,
             disabled_pairs: None,
         }

@@ -33,6 +33,9 @@ pub const BOWL_SEGMENTS: usize = 16;
 pub const BLOCK_WALL_M: f64 = 0.04;
 /// A plastic tray's rim.
 pub const TRAY_RIM_M: f64 = 0.008;
+/// How deep a held object may press into its region's furniture during arrival by default
+/// (`collision.region_contact_m`): the book slot's clearance per side.
+pub const REGION_CONTACT_M: f64 = SLOT_CLEARANCE_M;
 
 /// One box of furniture: `centre` and `size` in the region's frame (`region`).
 fn part(id: String, region: &Pose, centre: Vec3, rot: Mat3, size: [f64; 3]) -> ObstacleFile {
@@ -231,7 +234,7 @@ mod tests {
     /// `collision.region_contact_m` (1 cm) allows.
     #[test]
     fn the_demonstration_respects_the_furniture() {
-        let allow = crate::plan::Settings::default().collision.region_contact_m;
+        let allow = super::REGION_CONTACT_M;
         for task in TASKS {
             for seed in 0..30 {
                 let file = generate(task, seed).unwrap();

@@ -73,18 +73,36 @@ impl Obstacle {
             return None;
         }
         let (core, radius, core_offset, _, _) = core_of(&geometry, hull);
-        let core_pose = pose.mul(&core_offset);
+        Some(Self::placed(
+            id.into(),
+            geometry,
+            pose,
+            core,
+            radius,
+            core_offset,
+        ))
+    }
+
+    /// The obstacle of `core` (rounded by `radius`, at `core_offset` in the obstacle frame).
+    fn placed(
+        id: String,
+        geometry: Geometry,
+        pose: Pose,
+        core: Core,
+        radius: f64,
+        core_offset: Pose,
+    ) -> Self {
         let aabb = local_aabb(&core);
-        Some(Self {
-            id: id.into(),
+        Self {
+            id,
             geometry,
             pose,
             region: false,
             core,
             radius,
-            core_pose,
+            core_pose: pose.mul(&core_offset),
             aabb,
-        })
+        }
     }
 
     /// A lower bound on the distance from a sphere (world centre `c`, radius `r`) to this
@@ -112,17 +130,14 @@ impl Obstacle {
         let (v, t) = triangles;
         let mesh = parry3d_f64::shape::TriMesh::new(v, t).ok()?;
         let core = Core::TriMesh(Arc::new(mesh));
-        let aabb = local_aabb(&core);
-        Some(Self {
-            id: id.into(),
+        Some(Self::placed(
+            id.into(),
             geometry,
             pose,
-            region: false,
             core,
-            radius: 0.0,
-            core_pose: pose,
-            aabb,
-        })
+            0.0,
+            Pose::IDENTITY,
+        ))
     }
 
     /// This obstacle marked as the target region's furniture (or not).
