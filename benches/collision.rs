@@ -71,9 +71,17 @@ fn bench(c: &mut Criterion) {
             .filter(|j| j.len() == scene.times.len())
             .flatten()
             .collect();
-        let ctx = CollisionContext::new(model, &pc.geometry, &settings, &scene, t.table_z, "bench")
-            .unwrap()
-            .unwrap();
+        let ctx = CollisionContext::new(
+            model,
+            &pc.geometry,
+            &settings,
+            &scene,
+            t.table_z,
+            &t.home,
+            "bench",
+        )
+        .unwrap()
+        .unwrap();
         let mut data = Data::new(model);
         let mut gdata = GeometryData::new(&pc.geometry);
         g.throughput(Throughput::Elements(qs.len() as u64));
@@ -96,7 +104,8 @@ fn bench(c: &mut Criterion) {
         let spec = Robot::resolve(robot).unwrap();
         let model = spec.build(&TipChoice::Default).unwrap();
         let geometry = std::sync::Arc::new(spec.geometry(&model, &MeshSearch::from_env()).unwrap());
-        let ctx = CollisionContext::new(&model, &geometry, &settings, &scene, 0.0, "bench")
+        let home = vec![0.0; model.dof()];
+        let ctx = CollisionContext::new(&model, &geometry, &settings, &scene, 0.0, &home, "bench")
             .unwrap()
             .unwrap();
         let mut gdata = GeometryData::new(&geometry);
@@ -117,9 +126,93 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
+/// A depth camera's 200,000 points over the demo scene: the table (150,000, ±4 mm), the object
+/// at frame 0 (20,000), a 10 cm box (20,000) and the robot's base column (10,000).
+fn camera_points(scene: &Scene) -> Vec<physv2a_core::math::Vec3> {
+    use physv2a_core::math::Vec3;
+    use rand::{RngExt as _, SeedableRng as _};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut pts = Vec::with_capacity(200_000);
+    for _ in 0..150_000 {
+        pts.push(Vec3::new(
+            rng.random_range(-0.3..0.9),
+            rng.random_range(-0.7..0.7),
+            rng.random_range(-0.004..0.004),
+        ));
+    }
+    let mut surface = |n: usize, c: Vec3, h: Vec3, rot: &physv2a_core::math::Mat3| {
+        for k in 0..n {
+            let mut u = Vec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            u[k % 3] = if k % 2 == 0 { 1.0 } else { -1.0 };
+            pts.push(c + rot * u.component_mul(&h));
+        }
+    };
+    let at = scene.object[0];
+    let size = scene.file.object.as_ref().map_or([0.1; 3], |o| o.size_m);
+    surface(20_000, at.pos, Vec3::from(size) * 0.5, &at.rot);
+    let eye = physv2a_core::math::Mat3::identity();
+    surface(20_000, Vec3::new(0.55, 0.12, 0.08), Vec3::repeat(0.05), &eye);
+    surface(10_000, Vec3::new(0.0, 0.0, 0.1), Vec3::new(0.06, 0.06, 0.1), &eye);
+    pts
+}
+
+fn bench_cloud(c: &mut Criterion) {
+    use physv2a_core::plan::cloud::cloud_obstacles;
+    use physv2a_core::plan::context::PlanContext;
+    use physv2a_core::scene::cloud::Cloud;
+    let settings = Settings::default();
+    let path = format!(
+        "{}/assets/scenes/demo.json",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../..")
+    );
+    let mut scene = Scene::load(std::path::Path::new(&path)).unwrap();
+    let pc = PlanContext::load(
+        &scene,
+        std::path::Path::new("."),
+        "demo",
+        &settings,
+        "settings",
+        &MeshSearch::default(),
+    )
+    .unwrap();
+    let pts = camera_points(&scene);
+    scene.clouds = vec![Cloud {
+        id: "camera".into(),
+        path: "camera.ply".into(),
+        resolved: "camera.ply".into(),
+        frame: physv2a_core::math::Pose::IDENTITY,
+        voxel_m: 0.01,
+        exclude_object: true,
+        read: pts.len(),
+        points: std::sync::Arc::new(pts),
+    }];
+    let mut g = c.benchmark_group("point cloud");
+    g.throughput(Throughput::Elements(200_000));
+    g.bench_function("filter and voxelise 200000 points (1 cm)", |b| {
+        b.iter(|| {
+            // A fresh cache: the whole filter and voxelisation every time.
+            let mut s = scene.clone();
+            s.cloud_cache = Default::default();
+            black_box(cloud_obstacles(
+                &s,
+                &pc.model,
+                &pc.geometry,
+                &pc.home,
+                0.0,
+                &settings,
+            ))
+        });
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = collision_bench;
     config = Criterion::default().warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(3));
-    targets = bench
+    targets = bench, bench_cloud
 }
 criterion_main!(collision_bench);

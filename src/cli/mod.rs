@@ -176,6 +176,8 @@ pub(crate) fn main() -> ExitCode {
             .num_threads(n)
             .build_global();
     }
+    // Mesh and point-cloud files are read by the interop crate's formats.
+    physv2a_interop::formats::install();
     // Where collision meshes are found: `--package-path` first, then `ROS_PACKAGE_PATH`.
     let search = {
         let mut s = physv2a_core::robot::collision::MeshSearch::from_env();

@@ -151,7 +151,25 @@ pub(crate) fn run(cmd: RobotCmd, search: &MeshSearch) -> Result<()> {
         } => {
             let (model, geometry) = r.with_geometry(search)?;
             let obstacles = match scene {
-                Some(p) => physv2a_core::scene::Scene::load(&p)?.obstacles,
+                Some(p) => {
+                    let sc = physv2a_core::scene::Scene::load(&p)?;
+                    let mut all = sc.obstacles.clone();
+                    if !sc.clouds.is_empty() {
+                        // Point clouds as a run filters them: the robot's own points at the
+                        // default settings' home, the table's at the table height given here.
+                        let s = physv2a_core::plan::Settings::default();
+                        let home = s.ik.home.resolve(&model, &geometry, table_z, "settings")?;
+                        let g = std::sync::Arc::new(geometry.clone());
+                        all.extend(
+                            physv2a_core::plan::cloud::cloud_obstacles(
+                                &sc, &model, &g, &home, table_z, &s,
+                            )
+                            .iter()
+                            .cloned(),
+                        );
+                    }
+                    all
+                }
                 None => Vec::new(),
             };
             collide(&model, &geometry, &q, table_z, obstacles, json)

@@ -45,7 +45,7 @@ pub(crate) enum SceneCmd {
 }
 
 #[derive(Args, Debug)]
-#[command(group(clap::ArgGroup::new("shape").required(true).args(["box_size", "cylinder", "sphere", "capsule", "mesh", "moveit_scene"])))]
+#[command(group(clap::ArgGroup::new("shape").required(true).args(["box_size", "cylinder", "sphere", "capsule", "mesh", "moveit_scene", "point_cloud"])))]
 pub(crate) struct AddObstacleArgs {
     /// The scene to add to.
     scene: PathBuf,
@@ -81,12 +81,22 @@ pub(crate) struct AddObstacleArgs {
     /// Decompose the mesh into convex parts (concave furniture).
     #[arg(long, requires = "mesh")]
     decompose: bool,
+    /// A depth point cloud (PLY, ASCII or binary, or `.npy` N×3), stored as an absolute path:
+    /// voxelised, its object, robot and table points removed (docs/SCENE.md, "Point clouds").
+    #[arg(long, value_name = "FILE", requires = "cloud_frame")]
+    point_cloud: Option<PathBuf>,
+    /// The cloud's frame in the base frame (the camera pose), x,y,z,qx,qy,qz,qw.
+    #[arg(long, allow_hyphen_values = true, requires = "point_cloud")]
+    cloud_frame: Option<String>,
+    /// The cloud's voxel size (m, default 0.01).
+    #[arg(long, value_name = "V", requires = "point_cloud")]
+    voxel_m: Option<String>,
     /// The obstacle's pose in the base frame, x,y,z,qx,qy,qz,qw.
     #[arg(
         long,
         allow_hyphen_values = true,
-        required_unless_present = "moveit_scene",
-        conflicts_with = "moveit_scene"
+        required_unless_present_any = ["moveit_scene", "point_cloud"],
+        conflicts_with_all = ["moveit_scene", "point_cloud"]
     )]
     pose: Option<String>,
 }
@@ -102,7 +112,10 @@ fn add_obstacle(a: &AddObstacleArgs) -> Result<()> {
     if let Some(ms) = &a.moveit_scene {
         return add_moveit_scene(a, ms, file);
     }
-    let pose = parse_pose("--pose", a.pose.as_deref().unwrap_or_default())?;
+    let pose = match (&a.point_cloud, &a.cloud_frame) {
+        (Some(_), Some(f)) => parse_pose("--cloud-frame", f)?,
+        _ => parse_pose("--pose", a.pose.as_deref().unwrap_or_default())?,
+    };
     let mut o = ObstacleFile::new("", "", &pose);
     if let Some(s) = &a.box_size {
         o.shape = "box".into();
@@ -134,6 +147,14 @@ fn add_obstacle(a: &AddObstacleArgs) -> Result<()> {
             });
         }
         o.decompose = a.decompose.then_some(true);
+    } else if let Some(c) = &a.point_cloud {
+        o.shape = "point_cloud".into();
+        let abs = std::fs::canonicalize(c)
+            .map_err(|e| bad(format!("--point-cloud: \"{}\": {e}", c.display())))?;
+        o.path = Some(abs.display().to_string());
+        if let Some(v) = &a.voxel_m {
+            o.voxel_m = Some(parse_n("--voxel-m", v, 1, "V")?[0]);
+        }
     }
     o.id =
         a.id.clone()
@@ -351,6 +372,7 @@ fn import(a: &ImportArgs) -> Result<()> {
         table_z: 0.0,
         object: None,
         obstacles: Vec::new(),
+        point_cloud: None,
         trajectory: object
             .iter()
             .enumerate()

@@ -40,6 +40,7 @@ fn crafted(grasps: Vec<Pose>, waypoint_override: Option<(usize, Pose)>) -> Scene
         table_z: 0.0,
         object: None,
         obstacles: Vec::new(),
+        point_cloud: None,
         trajectory,
         grasps: grasps
             .iter()

@@ -261,6 +261,7 @@ fn a_candidate_does_not_depend_on_what_its_worker_evaluated_before() {
                     &s,
                     &sc,
                     sc.file.table_z,
+                    &pc.home,
                     "test",
                 )
                 .unwrap(),

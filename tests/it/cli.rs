@@ -708,6 +708,7 @@ fn fixed_joints_place_the_links_off_the_chain() {
 
 #[test]
 fn scene_add_obstacle_writes_a_checked_schema_3_scene() {
+    physv2a_interop::formats::install();
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("with_shelf.json");
     let o = out.to_str().unwrap();
@@ -788,6 +789,7 @@ fn scene_add_obstacle_writes_a_checked_schema_3_scene() {
 
 #[test]
 fn scene_add_obstacle_imports_a_moveit_scene_file() {
+    physv2a_interop::formats::install();
     let dir = tempfile::tempdir().unwrap();
     let scene_file = dir.path().join("cell.scene");
     // MoveIt's newer format (object poses, subframes), a box, a cylinder and a mesh.

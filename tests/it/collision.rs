@@ -392,6 +392,7 @@ fn scene_grasped(
         table_z: 0.0,
         object,
         obstacles: Vec::new(),
+        point_cloud: None,
         trajectory: (0..20)
             .map(|i| TrajectoryFrameFile {
                 t: i as f64 * 0.1,

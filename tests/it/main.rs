@@ -13,6 +13,7 @@
 
 mod bad_input;
 mod cli;
+mod cloud;
 mod collision;
 mod common;
 mod eval;

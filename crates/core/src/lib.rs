@@ -24,12 +24,15 @@
 //!   (Eq. 14–19), the [`plan::Trace`].
 //! - [`eval`]: the execution model and the paper's tables.
 //! - [`session`]: saved runs.
+//! - [`files`]: the reader of mesh and point-cloud files a program installs (the core reads no
+//!   file format itself).
 //! - [`view`]: display values derived from the trace, shared by the recorder and the panel.
 //!
 //! Nothing in this crate names a Rerun, egui, HTTP or file-format type.
 
 pub mod error;
 pub mod eval;
+pub mod files;
 pub mod io;
 pub mod limits;
 pub mod math;

@@ -22,6 +22,14 @@ pub const MAX_FRAMES: usize = 100_000;
 pub const MAX_GRASPS: usize = 10_000;
 /// Obstacles in one scene.
 pub const MAX_OBSTACLES: usize = 10_000;
+/// Points of one point cloud (a 1280 × 720 depth image has 0.9 million).
+pub const MAX_CLOUD_POINTS: usize = 20_000_000;
+/// Occupied voxels of one point cloud after filtering (each is a box the collision stage may
+/// visit; at 1 cm, a cloud covering a 2 m × 2 m table to 0.5 m is about 40,000 surface cells).
+pub const MAX_CLOUD_VOXELS: usize = 2_000_000;
+/// Voxels along one axis of a cloud's grid (its extent over `voxel_m`), as octomap's 16-bit
+/// keys: a voxel too small for the cloud's extent is refused.
+pub const MAX_VOXELS_PER_AXIS: f64 = 65_536.0;
 /// Frames × grasps of a scene (the gate evaluates every grasp at every frame, about 4 µs of
 /// CPU each: the largest allowed scene takes about 20 s on two cores).
 pub const MAX_CANDIDATE_WAYPOINTS: usize = 10_000_000;

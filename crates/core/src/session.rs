@@ -32,7 +32,8 @@ use crate::plan::{Method, Settings};
 use crate::scene::{Scene, SceneFile};
 use crate::{Error, Result};
 
-/// The scene file with its mesh obstacles' paths resolved (absolute), and each file's SHA-256.
+/// The scene file with its mesh obstacles' and point clouds' paths resolved (absolute), and
+/// each file's SHA-256.
 fn resolved_files(scene: &Scene) -> (SceneFile, std::collections::BTreeMap<String, String>) {
     use crate::robot::collision::Geometry;
     let mut file = scene.file.clone();
@@ -51,6 +52,23 @@ fn resolved_files(scene: &Scene) -> (SceneFile, std::collections::BTreeMap<Strin
                 hashes.insert(abs.clone(), h);
             }
             o.path = Some(abs);
+        }
+    }
+    for c in &scene.clouds {
+        if let Ok(h) = crate::io::sha256_file(Path::new(&c.resolved)) {
+            hashes.insert(c.resolved.clone(), h);
+        }
+        match &mut file.point_cloud {
+            Some(p) if p.id.as_deref().unwrap_or("point_cloud") == c.id => {
+                p.path.clone_from(&c.resolved);
+            }
+            _ => {
+                for o in &mut file.obstacles {
+                    if o.id == c.id && o.shape == "point_cloud" {
+                        o.path = Some(c.resolved.clone());
+                    }
+                }
+            }
         }
     }
     (file, hashes)
@@ -78,7 +96,8 @@ pub struct Session {
     /// SHA-256 of the embedded scene as written (schema 2): an edited scene is detected.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scene_sha256: Option<String>,
-    /// SHA-256 of every file the scene references (its mesh obstacles), by resolved path.
+    /// SHA-256 of every file the scene references (its mesh obstacles and point clouds), by
+    /// resolved path.
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub files_sha256: std::collections::BTreeMap<String, String>,
     /// Settings.

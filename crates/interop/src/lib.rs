@@ -1,7 +1,9 @@
 //! Interoperability with upstream formats: [`import`] converts pose and grasp files of other tools
 //! (FoundationPose, GraspGen, GraspNet, Contact-GraspNet, camera extrinsics) into scene parts;
 //! [`export`] writes a selected joint trajectory for a controller (ROS 2 `JointTrajectory`, CSV,
-//! RealMan `movej_canfd`). The format crates (YAML, NumPy, zip, pickle) are confined here.
+//! RealMan `movej_canfd`); [`formats`] is the reader of mesh and point-cloud files the core asks
+//! for. The format crates (YAML, NumPy, zip, pickle, mesh-loader, PLY) are confined here.
 
 pub mod export;
+pub mod formats;
 pub mod import;

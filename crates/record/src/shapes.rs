@@ -79,6 +79,8 @@ pub(crate) fn log_shape(
                     .with_albedo_factor(color.0),
             )
         }
+        // Robot bodies are never voxels (a point cloud is an obstacle).
+        Geometry::Voxels { .. } => Ok(()),
     }
 }
 
@@ -125,6 +127,28 @@ pub(crate) fn log_obstacle(
             .with_colors([color])
             .with_fill_mode(rerun::FillMode::Solid)
             .with_labels([label])),
+        "voxels" => match &o.voxels {
+            // The merged boxes, one colour, unlabelled but for the first (the cloud's id).
+            Some(v) => log(&Boxes3D::from_mins_and_sizes(
+                v.boxes
+                    .iter()
+                    .map(|b| [b[0] as f32, b[1] as f32, b[2] as f32]),
+                v.boxes.iter().map(|b| {
+                    [
+                        (b[3] - b[0]) as f32,
+                        (b[4] - b[1]) as f32,
+                        (b[5] - b[2]) as f32,
+                    ]
+                }),
+            )
+            .with_colors([color])
+            .with_fill_mode(rerun::FillMode::Solid)
+            .with_labels(std::iter::once(label).chain(std::iter::repeat_n(
+                String::new(),
+                v.boxes.len().saturating_sub(1),
+            )))),
+            None => Ok(()),
+        },
         _ => match &o.hull {
             Some((v, f)) => log(&rerun::Mesh3D::new(v.iter().map(|p| f3(p)))
                 .with_triangle_indices(f.iter().copied())

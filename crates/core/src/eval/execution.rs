@@ -402,6 +402,7 @@ pub fn execute(
             &on,
             scene,
             trace.table_z,
+            &trace.home,
             "settings",
         )
         .ok()

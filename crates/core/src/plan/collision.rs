@@ -135,9 +135,18 @@ fn checked_links(
     Ok(out)
 }
 
+/// Whether the settings turn obstacle `id` off (`collision.obstacles` off, or the id in
+/// `collision.disabled_obstacles`; a decomposed mesh's parts `<id>#k` go with `<id>`).
+pub(crate) fn disabled(settings: &Settings, id: &str) -> bool {
+    let c = &settings.collision;
+    let base = id.split_once('#').map_or(id, |(b, _)| b);
+    !c.obstacles || c.disabled_obstacles.iter().any(|d| d == id || d == base)
+}
+
 /// The scene's obstacles the gate checks: none with `collision.obstacles` off, else all but the
-/// ids in `collision.disabled_obstacles` (a decomposed mesh's parts `<id>#k` go with `<id>`).
-/// An id the scene does not have is bad input naming the settings entry.
+/// ids in `collision.disabled_obstacles` (a decomposed mesh's parts `<id>#k` go with `<id>`;
+/// point clouds by their id). An id the scene does not have is bad input naming the settings
+/// entry.
 pub(crate) fn checked_obstacles(
     scene: &Scene,
     settings: &Settings,
@@ -148,15 +157,11 @@ pub(crate) fn checked_obstacles(
         return Ok(Vec::new());
     }
     let base = |id: &str| id.split_once('#').map_or(id, |(b, _)| b).to_owned();
+    let mut ids: Vec<String> = scene.obstacles.iter().map(|o| base(&o.id)).collect();
+    ids.dedup();
+    ids.extend(scene.clouds.iter().map(|c| c.id.clone()));
     for (i, id) in c.disabled_obstacles.iter().enumerate() {
-        if !scene
-            .obstacles
-            .iter()
-            .any(|o| o.id == *id || base(&o.id) == *id)
-        {
-            let ids: Vec<String> = scene.obstacles.iter().map(|o| base(&o.id)).collect();
-            let mut ids = ids;
-            ids.dedup();
+        if !ids.iter().any(|o| o == id) && !scene.obstacles.iter().any(|o| o.id == *id) {
             return Err(Error::invalid(
                 src,
                 format!("collision.disabled_obstacles[{i}]"),
@@ -175,24 +180,24 @@ pub(crate) fn checked_obstacles(
     Ok(scene
         .obstacles
         .iter()
-        .filter(|o| {
-            !c.disabled_obstacles
-                .iter()
-                .any(|d| o.id == *d || base(&o.id) == *d)
-        })
+        .filter(|o| !disabled(settings, &o.id))
         .cloned()
         .collect())
 }
 
 impl CollisionContext {
-    /// The stage's context for `scene`, or `None` when `collision_stage` is off. `src` names the
-    /// settings in errors (an unknown link in `collision.disabled_pairs`).
+    /// The stage's context for `scene`, or `None` when `collision_stage` is off: the scene's
+    /// obstacles and its point clouds (filtered with the robot at `home`, the IK home;
+    /// [`super::cloud`]). `src` names the settings in errors (an unknown link in
+    /// `collision.disabled_pairs`).
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         model: &Model,
         geometry: &Arc<GeometryModel>,
         settings: &Settings,
         scene: &Scene,
         table_z: f64,
+        home: &[f64],
         src: &str,
     ) -> Result<Option<Self>> {
         if !settings.collision_stage {
@@ -200,7 +205,13 @@ impl CollisionContext {
         }
         let checked = checked_links(model, geometry, settings, src)?;
         let c = &settings.collision;
-        let obstacles = checked_obstacles(scene, settings, src)?;
+        let mut obstacles = checked_obstacles(scene, settings, src)?;
+        obstacles.extend(
+            super::cloud::cloud_obstacles(scene, model, geometry, home, table_z, settings)
+                .iter()
+                .filter(|o| !disabled(settings, &o.id))
+                .cloned(),
+        );
         let setup = CollisionSetup::new(
             model,
             geometry,

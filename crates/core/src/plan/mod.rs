@@ -3,6 +3,7 @@
 //! [`Trace`] that records all of it.
 
 pub mod candidate;
+pub mod cloud;
 pub mod collision;
 pub mod context;
 mod diagnosis;
@@ -165,15 +166,16 @@ impl Planner<'_> {
             table_z,
             times: &scene.times,
             object: &scene.object,
-            home,
             collision: collision::CollisionContext::new(
                 model,
                 self.geometry,
                 s,
                 scene,
                 table_z,
+                &home,
                 "settings",
             )?,
+            home,
         };
         let all = s.all_stages || method == Method::M1;
         // One candidate per task: candidates differ in cost by 10× (a QGMM rejection against a
@@ -297,13 +299,12 @@ impl Planner<'_> {
             obstacles: scene
                 .obstacles
                 .iter()
+                .chain(
+                    cloud::cloud_obstacles(scene, model, self.geometry, &self.home, table_z, s)
+                        .iter(),
+                )
                 .map(|o| {
-                    let base = o.id.split_once('#').map_or(o.id.as_str(), |(b, _)| b);
-                    let c = &s.collision;
-                    let checked = s.collision_stage
-                        && c.obstacles
-                        && !c.disabled_obstacles.iter().any(|d| d == base || *d == o.id);
-                    trace::ObstacleTrace::of(o, checked)
+                    trace::ObstacleTrace::of(o, s.collision_stage && !collision::disabled(s, &o.id))
                 })
                 .collect(),
         })
@@ -414,6 +415,7 @@ impl Planner<'_> {
                 s,
                 scene,
                 trace.table_z,
+                &self.home,
                 "settings",
             )?,
         })

@@ -360,6 +360,16 @@ pub struct CollisionSettings {
     /// path; docs/ARCHITECTURE.md, "Path model"): a collision between two checked frames cannot
     /// be missed.
     pub swept: bool,
+    /// A point cloud's points at or below the table plane plus this (m) are the table's own,
+    /// and removed (docs/SCENE.md, "Point clouds").
+    pub cloud_table_margin_m: f64,
+    /// A point cloud's points within this (m) of the object at frame 0 are the object's own,
+    /// and removed (for clouds with `exclude_object`, the default): depth noise and the
+    /// object's pose error, about 1 cm each.
+    pub cloud_object_margin_m: f64,
+    /// A point cloud's points within this (m) of the robot's collision bodies at the IK home
+    /// are the robot's own, and removed: the bodies' rounding and the calibration error.
+    pub cloud_robot_margin_m: f64,
     /// Link pairs never checked, replacing the computed default/always/never list (adjacent
     /// links are never checked whatever this says); `None` uses the computed list.
     pub disabled_pairs: Option<Vec<[String; 2]>>,
@@ -375,6 +385,9 @@ impl Default for CollisionSettings {
             disabled_obstacles: Vec::new(),
             region_contact_m: crate::scene::furniture::REGION_CONTACT_M,
             swept: true,
+            cloud_table_margin_m: 0.01,
+            cloud_object_margin_m: 0.02,
+            cloud_robot_margin_m: 0.03,
             disabled_pairs: None,
         }
     }
@@ -606,6 +619,22 @@ impl Settings {
             0.0,
             0.05,
         )?;
+        for (key, v) in [
+            (
+                "collision.cloud_table_margin_m",
+                self.collision.cloud_table_margin_m,
+            ),
+            (
+                "collision.cloud_object_margin_m",
+                self.collision.cloud_object_margin_m,
+            ),
+            (
+                "collision.cloud_robot_margin_m",
+                self.collision.cloud_robot_margin_m,
+            ),
+        ] {
+            within(key, v, 0.0, 0.2)?;
+        }
         if self.collision.disabled_obstacles.len() > crate::limits::MAX_OBSTACLES {
             return bad(
                 "collision.disabled_obstacles",

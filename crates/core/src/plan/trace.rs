@@ -229,12 +229,31 @@ pub struct ObstacleTrace {
     /// A mesh's convex hull (the shape checked): vertices and triangles, obstacle frame.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub hull: Option<crate::robot::collision::HullTriangles>,
+    /// A point cloud's occupied voxels, merged into boxes (obstacle frame = the cloud's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub voxels: Option<VoxelsTrace>,
     /// The target region's own furniture (scene `obstacles[i].region`).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub region: bool,
     /// Whether the gate checked it (`collision.obstacles`, `collision.disabled_obstacles`).
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub checked: bool,
+}
+
+/// A point cloud obstacle's voxels as checked.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VoxelsTrace {
+    /// Cell size (m).
+    pub voxel_m: f64,
+    /// Occupied cells.
+    pub cells: usize,
+    /// Points kept by the filter (object, robot, table removed).
+    pub points: usize,
+    /// Where the cloud's points went.
+    pub counts: crate::robot::collision::voxels::CloudCounts,
+    /// The merged boxes, `[min x, y, z, max x, y, z]` in the cloud frame (m).
+    pub boxes: Vec<[f64; 6]>,
 }
 
 fn yes() -> bool {
@@ -255,7 +274,28 @@ impl ObstacleTrace {
             G::Cylinder { radius, length } | G::Capsule { radius, length } => {
                 (None, Some(*radius), Some(*length))
             }
-            G::Mesh { .. } => (None, None, None),
+            G::Mesh { .. } | G::Voxels { .. } => (None, None, None),
+        };
+        let voxels = match &o.geometry {
+            G::Voxels {
+                voxel_m,
+                cells,
+                boxes,
+                points,
+            } => Some(VoxelsTrace {
+                voxel_m: *voxel_m,
+                cells: *cells,
+                points: *points,
+                counts: o.cloud.unwrap_or_default(),
+                boxes: boxes
+                    .iter()
+                    .map(|b| {
+                        let (lo, hi) = crate::robot::collision::voxels::box_corners(b, *voxel_m);
+                        [lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]]
+                    })
+                    .collect(),
+            }),
+            _ => None,
         };
         Self {
             id: o.id.clone(),
@@ -265,6 +305,7 @@ impl ObstacleTrace {
             radius_m,
             length_m,
             hull: o.hull_triangles(),
+            voxels,
             region: o.region,
             checked,
         }

@@ -3,7 +3,7 @@
 //! built once from the URDF, the model and a [`MeshSearch`] (the same search as the collision
 //! meshes), never read by planning.
 //!
-//! Meshes (STL, OBJ, COLLADA through `mesh-loader`) keep their triangles, scaled; primitives keep
+//! Meshes (read through [`crate::files`]) keep their triangles, scaled; primitives keep
 //! their sizes. Colours come from the element's `<material>` (inline `rgba`, or a robot-level
 //! material named by it), else from the mesh's vertex colours, else none (the viewer's default).
 //! A visual whose mesh is missing or unreadable is [`VisualShape::Missing`] with a warning: the
@@ -237,7 +237,7 @@ fn load(
     search: &MeshSearch,
     scale: [f64; 3],
 ) -> Result<TriMesh, String> {
-    let (path, scene) = read_mesh(filename, urdf_dir, search).map_err(|e| e.describe(filename))?;
+    let (path, parts) = read_mesh(filename, urdf_dir, search).map_err(|e| e.describe(filename))?;
     if !scale.iter().all(|s| s.is_finite() && *s != 0.0) {
         return Err(format!("mesh \"{filename}\" has scale {scale:?}"));
     }
@@ -248,7 +248,7 @@ fn load(
     let s = scale.map(|x| x as f32);
     // A negative scale mirrors the mesh: flip the winding so the faces still point outwards.
     let mirrored = s.iter().filter(|x| **x < 0.0).count() % 2 == 1;
-    for m in &scene.meshes {
+    for m in &parts {
         let base = out.vertices.len() as u32;
         let n = m.vertices.len();
         if m.vertices.iter().flatten().any(|x| !x.is_finite()) {
@@ -266,8 +266,8 @@ fn load(
                 [w[0] / l, w[1] / l, w[2] / l]
             }));
         }
-        if m.colors[0].len() == n {
-            out.colors.extend(m.colors[0].iter().copied());
+        if m.colors.len() == n {
+            out.colors.extend(m.colors.iter().copied());
         }
         for f in &m.faces {
             if f.iter().any(|&i| i as usize >= n) {

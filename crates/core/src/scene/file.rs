@@ -202,9 +202,50 @@ pub struct SceneFile {
     /// Object geometry (schema 2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub object: Option<ObjectFile>,
-    /// Obstacles of the cell (schema 3): furniture, fixtures, walls.
+    /// Obstacles of the cell (schema 3): furniture, fixtures, walls, point clouds.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub obstacles: Vec<ObstacleFile>,
+    /// One depth point cloud of the cell (schema 3), beside any `point_cloud` obstacles.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub point_cloud: Option<PointCloudFile>,
+}
+
+/// A box of the base frame, by its corners: the points of a cloud kept.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CropFile {
+    /// Lower corner (m, base frame).
+    #[serde(alias = "min")]
+    pub min_m: [f64; 3],
+    /// Upper corner (m, base frame).
+    #[serde(alias = "max")]
+    pub max_m: [f64; 3],
+}
+
+/// A depth point cloud (schema 3; the scene's `point_cloud`, or an obstacle of shape
+/// `point_cloud` with the same fields): its points voxelised into an occupancy obstacle, the
+/// object's, the robot's and the table's own points removed first (docs/SCENE.md, "Point
+/// clouds").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointCloudFile {
+    /// Id (default `point_cloud`), shown in reasons (`obstacle:<id>`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub id: Option<String>,
+    /// PLY (ASCII or binary) or `.npy` (N × 3) file, relative to the scene file.
+    pub path: String,
+    /// `base_from_cloud`: the pose of the cloud's frame (the camera's, for a depth camera).
+    pub frame: PoseFile,
+    /// Voxel size (m, default 0.01; in (0, 1]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub voxel_m: Option<f64>,
+    /// Keep only the points in this box (base frame).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crop: Option<CropFile>,
+    /// Remove the object's points (its geometry at frame 0, plus
+    /// `collision.cloud_object_margin_m`); default true.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exclude_object: Option<bool>,
 }
 
 /// One obstacle (schema 3): a primitive or a mesh at a pose in the base frame. The fields a
@@ -217,9 +258,10 @@ pub struct SceneFile {
 pub struct ObstacleFile {
     /// Unique id, shown in reasons (`obstacle:<id>`), the recording and the panel.
     pub id: String,
-    /// `box`, `cylinder`, `sphere`, `capsule` or `mesh`.
+    /// `box`, `cylinder`, `sphere`, `capsule`, `mesh` or `point_cloud`.
     pub shape: String,
-    /// `base_from_obstacle`: the shape's centre and axes.
+    /// `base_from_obstacle`: the shape's centre and axes (a point cloud's `frame`).
+    #[serde(alias = "frame")]
     pub pose: PoseFile,
     /// Box: full extents (m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -230,9 +272,18 @@ pub struct ObstacleFile {
     /// Cylinder, capsule: length along z (m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub length_m: Option<f64>,
-    /// Mesh: STL, OBJ or COLLADA file, relative to the scene file.
+    /// Mesh: STL, OBJ or COLLADA file; point cloud: PLY or `.npy`; relative to the scene file.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub path: Option<String>,
+    /// Point cloud: voxel size (m, default 0.01).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub voxel_m: Option<f64>,
+    /// Point cloud: keep only the points in this box (base frame).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crop: Option<CropFile>,
+    /// Point cloud: remove the object's points (default true).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exclude_object: Option<bool>,
     /// Mesh: scale per axis (default 1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scale: Option<[f64; 3]>,
@@ -265,6 +316,9 @@ impl ObstacleFile {
             radius_m: None,
             length_m: None,
             path: None,
+            voxel_m: None,
+            crop: None,
+            exclude_object: None,
             scale: None,
             decompose: None,
             convex: None,

@@ -3,15 +3,16 @@
 //! [`Scene`] whose every number is finite and every rotation proper. Errors name the file, the
 //! JSON path (e.g. `grasps[17].pose.quaternion_xyzw`) and the value.
 
+pub mod cloud;
 mod file;
 pub mod furniture;
 pub mod phases;
 pub mod synth;
 
 pub use file::{
-    GraspFile, ObjectFile, ObstacleFile, PoseFile, READS_SCHEMA_VERSIONS, RegionFile, RegionKind,
-    RobotFile, SCHEMA_VERSION, SceneFile, Shape, TargetFile, TaskFile, ToleranceFile,
-    TrajectoryFrameFile,
+    CropFile, GraspFile, ObjectFile, ObstacleFile, PointCloudFile, PoseFile, READS_SCHEMA_VERSIONS,
+    RegionFile, RegionKind, RobotFile, SCHEMA_VERSION, SceneFile, Shape, TargetFile, TaskFile,
+    ToleranceFile, TrajectoryFrameFile,
 };
 
 use crate::math::{Pose, quat};
@@ -50,6 +51,11 @@ pub struct Scene {
     pub target: Option<Pose>,
     /// The cell's obstacles (schema 3), placed.
     pub obstacles: Vec<Obstacle>,
+    /// The cell's point clouds (schema 3), read and cropped: obstacles once filtered and
+    /// voxelised for a run (`crate::plan::cloud`).
+    pub clouds: Vec<cloud::Cloud>,
+    /// The clouds' last obstacles for a run (`crate::plan::cloud`).
+    pub cloud_cache: cloud::CloudCache,
     /// Warnings (e.g. quaternions normalised).
     pub warnings: Vec<String>,
 }
@@ -241,11 +247,15 @@ fn obstacles(file: &SceneFile, src: &str, warnings: &mut Vec<String>) -> Result<
                     hull_vertices: n,
                 }
             }
+            // Read with the scene's other clouds (`cloud::clouds`).
+            "point_cloud" => continue,
             other => {
                 return Err(err(
                     src,
                     &f("shape"),
-                    format!("\"{other}\" is not one of box, cylinder, sphere, capsule, mesh"),
+                    format!(
+                        "\"{other}\" is not one of box, cylinder, sphere, capsule, mesh, point_cloud"
+                    ),
                 ));
             }
         };
@@ -549,6 +559,7 @@ impl Scene {
             pose_from_file(o, src, "robot.tcp_offset", &mut warnings)?;
         }
         let obstacles = obstacles(&file, src, &mut warnings)?;
+        let clouds = cloud::clouds(&file, src, &mut warnings)?;
         let id = file.id.clone().unwrap_or_else(|| default_id.to_owned());
         Ok(Self {
             id,
@@ -558,6 +569,8 @@ impl Scene {
             grasps,
             target,
             obstacles,
+            clouds,
+            cloud_cache: Default::default(),
             warnings,
         })
     }

@@ -335,6 +335,7 @@ pub fn generate_for(task: &str, seed: u64, robot: &SynthRobot) -> Option<SceneFi
         table_z: 0.0,
         object: Some(object),
         obstacles: furniture,
+        point_cloud: None,
         trajectory,
         grasps,
         task: TaskFile {

@@ -53,6 +53,19 @@ pub enum Geometry {
         /// Vertices of the convex hull.
         hull_vertices: usize,
     },
+    /// A point cloud's occupied voxels (an obstacle, never a robot body;
+    /// [`super::voxels`]).
+    Voxels {
+        /// Cell size (m).
+        voxel_m: f64,
+        /// Occupied cells.
+        cells: usize,
+        /// The cells merged into boxes (first and last cell along each axis, inclusive; cloud
+        /// frame).
+        boxes: Vec<super::voxels::CellBox>,
+        /// Points the cells hold (after filtering).
+        points: usize,
+    },
 }
 
 impl Geometry {
@@ -64,6 +77,7 @@ impl Geometry {
             Self::Cylinder { .. } => "cylinder",
             Self::Box { .. } => "box",
             Self::Mesh { .. } => "mesh",
+            Self::Voxels { .. } => "voxels",
         }
     }
 
@@ -79,6 +93,15 @@ impl Geometry {
                 hull_vertices,
                 ..
             } => format!("mesh {filename} (convex hull, {hull_vertices} vertices)"),
+            Self::Voxels {
+                voxel_m,
+                cells,
+                boxes,
+                points,
+            } => format!(
+                "voxels {voxel_m} m ({cells} cells in {} boxes, from {points} points)",
+                boxes.len()
+            ),
         }
     }
 }
@@ -100,6 +123,9 @@ pub(crate) enum Core {
     /// An exact triangle mesh (an obstacle with `convex: false`): distances are to its
     /// surface, and a body inside a closed mesh but touching no triangle is not in contact.
     TriMesh(Arc<parry3d_f64::shape::TriMesh>),
+    /// Boxes (a point cloud's merged voxels, [`super::voxels`]): distances are to their
+    /// union, through the compound's bounding-volume hierarchy.
+    Compound(Arc<parry3d_f64::shape::Compound>),
 }
 
 impl Core {
@@ -127,6 +153,7 @@ impl Core {
             Self::Cylinder(c) => Some(c),
             Self::Convex(c) => Some(c.as_ref()),
             Self::TriMesh(m) => Some(m.as_ref()),
+            Self::Compound(c) => Some(c.as_ref()),
         }
     }
 }
@@ -228,6 +255,8 @@ pub(crate) fn core_of(
                 h.norm(),
             )
         }
+        // Voxels are built by `Obstacle::voxels` (`Obstacle::new` refuses them): no core here.
+        Geometry::Voxels { .. } => (Core::Point, 0.0, ident, Vec3::zeros(), 0.0),
         Geometry::Mesh { .. } => {
             let hull = hull.expect("a mesh body has its hull");
             let pts = hull.points();

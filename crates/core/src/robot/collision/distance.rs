@@ -168,6 +168,30 @@ pub(crate) fn above_table(core: &Core, r: f64, p: &Pose, table_z: f64) -> Separa
                         point_b: [low.x, low.y, table_z],
                     };
                 }
+                Core::Compound(c) => {
+                    // The lowest corner of the bounding box (obstacles are never checked
+                    // against the table): a lower bound.
+                    let b = c.local_aabb();
+                    let q = to_parry(p);
+                    let low = (0..8)
+                        .map(|k| {
+                            let pick = |bit: usize, lo: f64, hi: f64| {
+                                if k >> bit & 1 == 1 { hi } else { lo }
+                            };
+                            q.transform_point(PVec::new(
+                                pick(0, b.mins.x, b.maxs.x),
+                                pick(1, b.mins.y, b.maxs.y),
+                                pick(2, b.mins.z, b.maxs.z),
+                            ))
+                        })
+                        .min_by(|a, b| a.z.total_cmp(&b.z))
+                        .unwrap_or(PVec::ZERO);
+                    return Separation {
+                        distance: low.z - r - table_z,
+                        point_a: arr(PVec::new(low.x, low.y, low.z - r)),
+                        point_b: [low.x, low.y, table_z],
+                    };
+                }
                 Core::Point | Core::Segment { .. } => unreachable!("handled above"),
             };
             sm.support_point(&to_parry(p), -PVec::Z)

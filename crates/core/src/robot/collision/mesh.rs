@@ -1,11 +1,13 @@
 //! Collision meshes: `package://`, `file://` and relative paths resolved like ROS does, files
-//! read by `mesh-loader` (STL, OBJ, COLLADA), reduced to the convex hull of the scaled vertices
+//! read by the installed reader of geometry files ([`crate::files`]), reduced to the convex hull of the scaled vertices
 //! (parry's quickhull).
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use parry3d_f64::shape::ConvexPolyhedron;
+
+use crate::files::MeshPart;
 
 /// Where meshes are looked for: an argument of building a robot's geometry
 /// ([`super::GeometryModel::from_urdf`]). The CLI builds it from `--package-path`,
@@ -76,39 +78,25 @@ pub enum MeshError {
     Degenerate(PathBuf, String),
 }
 
-/// Finds (the first existing of [`candidates`]) and reads a mesh file: STL, OBJ or COLLADA
-/// through `mesh-loader`, at most [`crate::limits::MAX_FILE_BYTES`].
+/// Finds (the first existing of [`candidates`]) and reads a mesh file through the installed
+/// reader ([`crate::files`]), at most [`crate::limits::MAX_FILE_BYTES`].
 pub(crate) fn read_mesh(
     filename: &str,
     urdf_dir: Option<&Path>,
     search: &MeshSearch,
-) -> Result<(PathBuf, mesh_loader::Scene), MeshError> {
+) -> Result<(PathBuf, Vec<MeshPart>), MeshError> {
     let tried = candidates(filename, urdf_dir, search);
     let Some(path) = tried.iter().find(|p| p.is_file()).cloned() else {
         return Err(MeshError::Missing(tried));
     };
-    let len = std::fs::metadata(&path)
-        .map_err(|e| MeshError::Unreadable(path.clone(), e.to_string()))?
-        .len();
-    if len > crate::limits::MAX_FILE_BYTES {
-        return Err(MeshError::Unreadable(
-            path,
-            format!(
-                "{len} bytes, more than the {} accepted",
-                crate::limits::MAX_FILE_BYTES
-            ),
-        ));
-    }
-    let scene = mesh_loader::Loader::default()
-        .load(&path)
-        .map_err(|e| MeshError::Unreadable(path.clone(), e.to_string()))?;
-    Ok((path, scene))
+    let parts = crate::files::mesh(&path).map_err(|e| MeshError::Unreadable(path.clone(), e))?;
+    Ok((path, parts))
 }
 
 /// Appends `m`'s vertices, scaled, to `pts`; a non-finite one is an error.
 fn push_scaled(
     pts: &mut Vec<parry3d_f64::math::Vector>,
-    m: &mesh_loader::Mesh,
+    m: &MeshPart,
     scale: [f64; 3],
 ) -> Result<(), String> {
     for v in &m.vertices {
@@ -136,10 +124,10 @@ pub fn load_triangles(
     search: &MeshSearch,
     scale: [f64; 3],
 ) -> Result<(PathBuf, TriangleSoup), MeshError> {
-    let (path, scene) = read_mesh(filename, urdf_dir, search)?;
+    let (path, parts) = read_mesh(filename, urdf_dir, search)?;
     let mut pts = Vec::new();
     let mut tris = Vec::new();
-    for m in &scene.meshes {
+    for m in &parts {
         let base = pts.len() as u32;
         if let Err(why) = push_scaled(&mut pts, m, scale) {
             return Err(MeshError::Degenerate(path, why));
@@ -186,9 +174,9 @@ pub fn load_hull(
     search: &MeshSearch,
     scale: [f64; 3],
 ) -> Result<(PathBuf, Arc<ConvexPolyhedron>), MeshError> {
-    let (path, scene) = read_mesh(filename, urdf_dir, search)?;
+    let (path, parts) = read_mesh(filename, urdf_dir, search)?;
     let mut pts = Vec::new();
-    for m in &scene.meshes {
+    for m in &parts {
         if let Err(why) = push_scaled(&mut pts, m, scale) {
             return Err(MeshError::Degenerate(path, why));
         }

@@ -17,6 +17,7 @@ pub mod distance;
 pub mod mesh;
 mod obstacle;
 pub mod sweep;
+pub mod voxels;
 
 use std::collections::HashMap;
 use std::path::Path;

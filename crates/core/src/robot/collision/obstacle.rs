@@ -21,6 +21,8 @@ pub struct Obstacle {
     pub pose: Pose,
     /// The task's target region's own furniture (scene `obstacles[i].region`).
     pub region: bool,
+    /// A point cloud's: where its points went ([`super::voxels`]).
+    pub cloud: Option<super::voxels::CloudCounts>,
     pub(crate) core: Core,
     pub(crate) radius: f64,
     /// World pose of the core.
@@ -56,20 +58,29 @@ fn local_aabb(core: &Core) -> (Vec3, Vec3) {
             (-h, h)
         }
         Core::TriMesh(m) => corners(m.vertices().iter()),
+        Core::Compound(c) => {
+            let b = c.local_aabb();
+            (
+                Vec3::new(b.mins.x, b.mins.y, b.mins.z),
+                Vec3::new(b.maxs.x, b.maxs.y, b.maxs.z),
+            )
+        }
         Core::Convex(h) => corners(h.points().iter()),
     }
 }
 
 impl Obstacle {
     /// An obstacle of `geometry` at `pose`; a mesh gives its convex `hull` (obstacle frame).
-    /// Returns `None` for a mesh without a hull.
+    /// Returns `None` for a mesh without a hull, and for voxels ([`Self::voxels`] builds them).
     pub fn new(
         id: impl Into<String>,
         geometry: Geometry,
         pose: Pose,
         hull: Option<Arc<ConvexPolyhedron>>,
     ) -> Option<Self> {
-        if matches!(geometry, Geometry::Mesh { .. }) && hull.is_none() {
+        if matches!(geometry, Geometry::Mesh { .. }) && hull.is_none()
+            || matches!(geometry, Geometry::Voxels { .. })
+        {
             return None;
         }
         let (core, radius, core_offset, _, _) = core_of(&geometry, hull);
@@ -84,7 +95,7 @@ impl Obstacle {
     }
 
     /// The obstacle of `core` (rounded by `radius`, at `core_offset` in the obstacle frame).
-    fn placed(
+    pub(crate) fn placed(
         id: String,
         geometry: Geometry,
         pose: Pose,
@@ -98,6 +109,7 @@ impl Obstacle {
             geometry,
             pose,
             region: false,
+            cloud: None,
             core,
             radius,
             core_pose: pose.mul(&core_offset),
