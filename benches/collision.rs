@@ -155,8 +155,18 @@ fn camera_points(scene: &Scene) -> Vec<physv2a_core::math::Vec3> {
     let size = scene.file.object.as_ref().map_or([0.1; 3], |o| o.size_m);
     surface(20_000, at.pos, Vec3::from(size) * 0.5, &at.rot);
     let eye = physv2a_core::math::Mat3::identity();
-    surface(20_000, Vec3::new(0.55, 0.12, 0.08), Vec3::repeat(0.05), &eye);
-    surface(10_000, Vec3::new(0.0, 0.0, 0.1), Vec3::new(0.06, 0.06, 0.1), &eye);
+    surface(
+        20_000,
+        Vec3::new(0.55, 0.12, 0.08),
+        Vec3::repeat(0.05),
+        &eye,
+    );
+    surface(
+        10_000,
+        Vec3::new(0.0, 0.0, 0.1),
+        Vec3::new(0.06, 0.06, 0.1),
+        &eye,
+    );
     pts
 }
 

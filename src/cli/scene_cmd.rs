@@ -82,7 +82,7 @@ pub(crate) struct AddObstacleArgs {
     #[arg(long, requires = "mesh")]
     decompose: bool,
     /// A depth point cloud (PLY, ASCII or binary, or `.npy` N×3), stored as an absolute path:
-    /// voxelised, its object, robot and table points removed (docs/SCENE.md, "Point clouds").
+    /// voxelised, its object, robot and table points removed (README.md, "Point clouds").
     #[arg(long, value_name = "FILE", requires = "cloud_frame")]
     point_cloud: Option<PathBuf>,
     /// The cloud's frame in the base frame (the camera pose), x,y,z,qx,qy,qz,qw.

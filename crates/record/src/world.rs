@@ -268,10 +268,16 @@ pub(crate) fn ellipsoid_columns(
 /// The scene's obstacles, static, under `world/obstacles/<id>` (ids escaped as path parts).
 fn log_obstacles(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStreamResult<()> {
     let color = Color::from_unmultiplied_rgba(150, 120, 90, 200);
+    // A point cloud's voxels: what a sensor saw, not modelled furniture.
+    let sensed = Color::from_unmultiplied_rgba(90, 130, 170, 200);
     // One the gate was told to ignore: faint grey.
     let ignored = Color::from_unmultiplied_rgba(150, 150, 150, 60);
     for o in &t.obstacles {
-        let color = if o.checked { color } else { ignored };
+        let color = match (o.checked, o.voxels.is_some()) {
+            (false, _) => ignored,
+            (true, true) => sensed,
+            (true, false) => color,
+        };
         let path = rerun::EntityPath::new(vec![
             "world".into(),
             "obstacles".into(),

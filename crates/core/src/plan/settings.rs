@@ -361,7 +361,7 @@ pub struct CollisionSettings {
     /// be missed.
     pub swept: bool,
     /// A point cloud's points at or below the table plane plus this (m) are the table's own,
-    /// and removed (docs/SCENE.md, "Point clouds").
+    /// and removed (README.md, "Point clouds").
     pub cloud_table_margin_m: f64,
     /// A point cloud's points within this (m) of the object at frame 0 are the object's own,
     /// and removed (for clouds with `exclude_object`, the default): depth noise and the

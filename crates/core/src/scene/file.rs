@@ -224,7 +224,7 @@ pub struct CropFile {
 
 /// A depth point cloud (schema 3; the scene's `point_cloud`, or an obstacle of shape
 /// `point_cloud` with the same fields): its points voxelised into an occupancy obstacle, the
-/// object's, the robot's and the table's own points removed first (docs/SCENE.md, "Point
+/// object's, the robot's and the table's own points removed first (README.md, "Point
 /// clouds").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -298,7 +298,7 @@ pub struct ObstacleFile {
     pub convex: Option<bool>,
     /// Part of the task's target region's own furniture (the shelf around the slot, the bowl's
     /// wall, the block around the hole, the tray): during target arrival the held object may
-    /// touch it, up to `collision.region_contact_m` deep (docs/SCENE.md, "Task-implied
+    /// touch it, up to `collision.region_contact_m` deep (README.md, "Task-implied
     /// contact"). Every other body keeps `collision.obstacle_margin_m` from it.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub region: bool,
