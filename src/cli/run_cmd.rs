@@ -22,6 +22,10 @@ pub(crate) struct RunArgs {
     /// Evaluate every stage for every candidate (all reasons at once).
     #[arg(long)]
     pub(crate) all_stages: bool,
+    /// Measure every stage (as `--all-stages`) and give each rejected candidate `why_not`: the
+    /// smallest threshold changes that let it pass (README "Why not").
+    #[arg(long)]
+    pub(crate) why_not: bool,
     /// Settings file (JSON, any subset of fields).
     #[arg(long)]
     pub(crate) settings: Option<PathBuf>,
@@ -135,7 +139,9 @@ fn export(
     Ok(())
 }
 
-pub(crate) fn summary_json(t: &Trace) -> serde_json::Value {
+/// `run --json`'s summary; `why_not` adds each rejected candidate's `why_not` (README "Why
+/// not").
+pub(crate) fn summary_json(t: &Trace, why_not: bool) -> serde_json::Value {
     let cands: Vec<_> = t
         .candidates
         .iter()
@@ -146,7 +152,7 @@ pub(crate) fn summary_json(t: &Trace) -> serde_json::Value {
                     ("rejected", Some(stage.as_str()), Some(*value), Some(*threshold), *frame, Some(quantity.clone()))
                 }
             };
-            json!({
+            let mut v = json!({
                 "id": c.id,
                 "confidence": c.confidence,
                 "verdict": verdict,
@@ -156,9 +162,14 @@ pub(crate) fn summary_json(t: &Trace) -> serde_json::Value {
                 "frame": frame,
                 "quantity": quantity,
                 "score": c.score,
-                "failures": c.failures.iter().map(|f| json!({"stage": f.stage.as_str(), "value": f.value, "threshold": f.threshold, "frame": f.frame})).collect::<Vec<_>>(),
+                "detail": c.failures.first().and_then(|f| f.detail.as_ref()),
+                "failures": c.failures.iter().map(|f| json!({"stage": f.stage.as_str(), "value": f.value, "threshold": f.threshold, "frame": f.frame, "detail": f.detail})).collect::<Vec<_>>(),
                 "peak_speed_ratio": c.features.peak_speed_ratio,
-            })
+            });
+            if why_not && let Some(w) = &c.why_not {
+                v["why_not"] = json!(w);
+            }
+            v
         })
         .collect();
     json!({
@@ -210,7 +221,7 @@ pub(crate) fn refinement_json(r: &physv2a_core::plan::refine::Refinement) -> ser
     })
 }
 
-pub(crate) fn print_human(t: &Trace) {
+pub(crate) fn print_human(t: &Trace, why_not: bool) {
     println!(
         "scene {} · method {} · robot {} (tip {}) · {} frames · {} candidates",
         t.scene_id,
@@ -262,16 +273,29 @@ pub(crate) fn print_human(t: &Trace) {
                     threshold,
                     frame,
                     quantity,
-                } => println!(
-                    "{sel}{:>3} {:>6.3}  {:<12} {:>12} {:>12} {:>6} {:>7}  {quantity}",
-                    c.id,
-                    c.confidence,
-                    stage.as_str(),
-                    fmt_num(*value),
-                    fmt_num(*threshold),
-                    frame.map_or("-".into(), |f| f.to_string()),
-                    "-"
-                ),
+                } => {
+                    // The culprit after the quantity: which joint, direction or pair.
+                    let culprit = c
+                        .failures
+                        .first()
+                        .and_then(|f| f.detail.as_ref())
+                        .map(|d| d.describe())
+                        .filter(|d| !d.is_empty())
+                        .map_or(String::new(), |d| format!(" — {d}"));
+                    println!(
+                        "{sel}{:>3} {:>6.3}  {:<12} {:>12} {:>12} {:>6} {:>7}  {quantity}{culprit}",
+                        c.id,
+                        c.confidence,
+                        stage.as_str(),
+                        fmt_num(*value),
+                        fmt_num(*threshold),
+                        frame.map_or("-".into(), |f| f.to_string()),
+                        "-"
+                    );
+                    if why_not && let Some(w) = &c.why_not {
+                        println!("{:>40}why not: {}", "", w.summary);
+                    }
+                }
             }
         }
     }
@@ -343,7 +367,7 @@ pub(crate) fn print_human(t: &Trace) {
 
 pub(crate) fn run(a: &RunArgs, search: &MeshSearch) -> Result<()> {
     let mut settings = load_settings(a.settings.as_deref())?;
-    if a.all_stages {
+    if a.all_stages || a.why_not {
         settings.all_stages = true;
     }
     let src = a.scene.display().to_string();
@@ -417,13 +441,18 @@ pub(crate) fn run(a: &RunArgs, search: &MeshSearch) -> Result<()> {
             );
             for s in &c.stages {
                 println!(
-                    "  {:<12} {:<6} value {:>12} threshold {:>12} frame {:>4}  {}",
+                    "  {:<12} {:<6} value {:>12} threshold {:>12} frame {:>4}  {}{}",
                     s.stage.as_str(),
                     if s.passed { "pass" } else { "FAIL" },
                     fmt_num(s.value),
                     fmt_num(s.threshold),
                     s.frame.map_or("-".into(), |f| f.to_string()),
-                    s.quantity
+                    s.quantity,
+                    s.detail
+                        .as_ref()
+                        .map(|d| d.describe())
+                        .filter(|d| !d.is_empty())
+                        .map_or(String::new(), |d| format!(" — {d}"))
                 );
             }
             println!("  features: {}", serde_json::to_string(&c.features)?);
@@ -431,9 +460,12 @@ pub(crate) fn run(a: &RunArgs, search: &MeshSearch) -> Result<()> {
         return Ok(());
     }
     if a.json {
-        println!("{}", serde_json::to_string(&summary_json(&trace))?);
+        println!(
+            "{}",
+            serde_json::to_string(&summary_json(&trace, a.why_not))?
+        );
     } else {
-        print_human(&trace);
+        print_human(&trace, a.why_not);
     }
     Ok(())
 }

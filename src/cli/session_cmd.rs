@@ -31,7 +31,7 @@ pub(crate) fn demo(viewer: &super::record_cmd::ViewerArgs, search: &MeshSearch) 
         Some(mask.clone()),
         search,
     )?;
-    print_human(&trace);
+    print_human(&trace, false);
     let mut session = physv2a_core::session::Session::new(
         &scene,
         &settings,
@@ -92,9 +92,9 @@ pub(crate) fn replay(
         )?;
     }
     if json {
-        println!("{}", serde_json::to_string(&summary_json(&trace))?);
+        println!("{}", serde_json::to_string(&summary_json(&trace, false))?);
     } else {
-        print_human(&trace);
+        print_human(&trace, false);
     }
     Ok(())
 }

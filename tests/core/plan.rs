@@ -99,8 +99,12 @@ fn workspace_rejects_beyond_reach() {
     let far = Pose::new(down(), Vec3::new(1.2, 0.0, 0.2));
     let t = plan_with(&crafted(vec![far], None), &Settings::default(), Method::M2);
     let (s, v, th, f) = rejected_at(&t, 0);
-    assert_eq!((s, f), (StageId::Workspace, Some(0)));
+    assert_eq!(s, StageId::Workspace);
     assert!(v > th && (th - t.robot.max_reach_m - 0.02).abs() < 1e-12);
+    // The value is the extreme over every waypoint, at its frame.
+    let d = t.candidates[0].stages[0].detail.as_ref().unwrap();
+    assert_eq!(d.reach_m, Some(v));
+    assert!(f.is_some_and(|f| f < t.candidates[0].tcp.len()));
 }
 
 #[test]
@@ -111,8 +115,12 @@ fn qgmm_rejects_a_rare_pose_inside_the_shell() {
     let g = Pose::new(back, Vec3::new(0.70, 0.0, 0.25));
     let t = plan_with(&crafted(vec![g], None), &Settings::default(), Method::M2);
     let (s, v, th, f) = rejected_at(&t, 0);
-    assert_eq!((s, f), (StageId::Qgmm, Some(0)));
+    assert_eq!(s, StageId::Qgmm);
     assert!(v < th && th == t.qgmm_threshold);
+    // The least likely waypoint.
+    let ll = &t.candidates[0].log_likelihood;
+    assert_eq!(Some(v), ll.iter().copied().reduce(f64::min));
+    assert_eq!(ll[f.unwrap()], v);
     // With τ lowered, the same pose fails the start IK instead.
     let st = Settings {
         qgmm_threshold: Some(-1e9),
@@ -311,8 +319,11 @@ fn trace_is_identical_on_one_and_two_threads_and_all_stages_reports_more() {
         Method::M2,
     );
     for (x, y) in all.candidates.iter().zip(&a.candidates) {
+        // The rejecting stage is the first failure in both modes (its value is the extreme
+        // over what each mode measured: all-stages solves past a failing waypoint).
         assert_eq!(
-            x.verdict, y.verdict,
+            x.failures.first().map(|f| f.stage),
+            y.failures.first().map(|f| f.stage),
             "the verdict is the first failure in both modes"
         );
         assert!(x.failures.len() >= y.failures.len());

@@ -255,6 +255,7 @@ fn a_candidate_does_not_depend_on_what_its_worker_evaluated_before() {
                 times: &sc.times,
                 object: &sc.object,
                 home: pc.home.clone(),
+                wrist: physv2a_core::robot::culprit::SphericalWrist::detect(model),
                 collision: plan::collision::CollisionContext::new(
                     model,
                     &pc.geometry,

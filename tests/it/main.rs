@@ -30,3 +30,4 @@ mod reference;
 mod smask;
 mod third_party;
 mod vlm;
+mod why_not;

@@ -2,6 +2,8 @@
 //! terms, the collision witness, the manipulability ellipsoids, and pose rows
 //! (docs/ARCHITECTURE.md#trace-contract). Plain data; the stages fill it in, the trace holds it.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use super::stage::StageId;
@@ -22,6 +24,135 @@ pub struct StageResult {
     pub frame: Option<usize>,
     /// Which quantity (e.g. `distance from shoulder (m) <= max`, `kappa <= max`).
     pub quantity: String,
+    /// The culprit at `frame`: which joint, which limit, which direction, which pair
+    /// ([`StageDetail`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detail: Option<StageDetail>,
+}
+
+/// What a stage's value is about, at its frame (README "Why not"). Only the fields of the
+/// stage's kind are present:
+/// - `joint_limit`: `joint`, `limit` (`lower` | `upper`), `q`, `bound` (rad or m);
+/// - `continuity`: `joint` (the one with the largest step) and its `step` (rad);
+/// - `start_ik`, `end_ik`, `full_ik`: `position_m` and `rotation_rad` (base frame, from the
+///   solution to the target) and `at_limits` (joints the IK held at a limit);
+/// - `singularity`: `direction` (the left singular vector of σ_min(J_s), `[v/l0; ω]`), and for
+///   arms with a spherical wrist `kind` (`wrist`, `elbow`, `shoulder`: the smallest of the
+///   three measures `wrist`, `elbow`, `shoulder`, each 0 at its singularity);
+/// - `workspace`: `pose` (TCP), `reach_m` (largest distance from the shoulder), `max_reach_m`
+///   (the sampled reach), `axis_distance_m` (smallest distance from the base axis), `height_m`
+///   (lowest TCP height);
+/// - `qgmm`: `pose` (TCP at the least likely waypoint);
+/// - `collision`: `a`, `b` (the pair) and `frame_at` (a contact between waypoints).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StageDetail {
+    /// The culprit joint (joint_limit, continuity).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint: Option<String>,
+    /// `lower` or `upper` (joint_limit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limit: Option<String>,
+    /// The joint's value (joint_limit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q: Option<f64>,
+    /// The limit it is nearest (joint_limit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bound: Option<f64>,
+    /// The culprit joint's step (continuity, rad).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step: Option<f64>,
+    /// IK residual, position (m, base frame).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position_m: Option<[f64; 3]>,
+    /// IK residual, rotation vector (rad, base frame).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation_rad: Option<[f64; 3]>,
+    /// Joints the IK held at a limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub at_limits: Option<Vec<String>>,
+    /// σ_min's Cartesian direction `[v/l0; ω]` (singularity).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub direction: Option<[f64; 6]>,
+    /// The nearest classic singularity (arms with a spherical wrist).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kind: Option<String>,
+    /// Wrist measure `|z_a × z_c|`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wrist: Option<f64>,
+    /// Elbow measure (sine of the elbow's angle).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub elbow: Option<f64>,
+    /// Shoulder measure (wrist centre off axis 1, relative).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shoulder: Option<f64>,
+    /// TCP pose `[x, y, z, qx, qy, qz, qw]` (workspace, qgmm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose: Option<[f64; 7]>,
+    /// Largest TCP distance from the shoulder (workspace, m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reach_m: Option<f64>,
+    /// The robot's sampled maximum reach (workspace, m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_reach_m: Option<f64>,
+    /// Smallest TCP distance from the base axis (workspace, m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axis_distance_m: Option<f64>,
+    /// Lowest TCP height (workspace, m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height_m: Option<f64>,
+    /// First party (collision).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a: Option<String>,
+    /// Second party (collision).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub b: Option<String>,
+    /// A contact between waypoints, as a fractional frame (collision).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame_at: Option<f64>,
+}
+
+impl StageDetail {
+    /// One line for tables and the panel: `joint_4 at upper 3.1000 (limit 3.1059)`,
+    /// `residual p=[...] m r=[...] rad`, `wrist (0.012)`, ...
+    pub fn describe(&self) -> String {
+        let mut out = Vec::new();
+        if let (Some(j), Some(l), Some(q), Some(b)) = (&self.joint, &self.limit, self.q, self.bound)
+        {
+            out.push(format!("{j} at {q:.4} near its {l} limit {b:.4}"));
+        } else if let (Some(j), Some(s)) = (&self.joint, self.step) {
+            out.push(format!("{j} steps {s:.3} rad"));
+        }
+        if let (Some(p), Some(r)) = (self.position_m, self.rotation_rad) {
+            out.push(format!(
+                "residual p=[{:.4}, {:.4}, {:.4}] m, r=[{:.3}, {:.3}, {:.3}] rad",
+                p[0], p[1], p[2], r[0], r[1], r[2]
+            ));
+        }
+        if let Some(l) = &self.at_limits
+            && !l.is_empty()
+        {
+            out.push(format!("held at limits: {}", l.join(", ")));
+        }
+        if let Some(k) = &self.kind {
+            let m = match k.as_str() {
+                "wrist" => self.wrist,
+                "elbow" => self.elbow,
+                _ => self.shoulder,
+            };
+            out.push(format!("{k} singularity ({:.3})", m.unwrap_or(f64::NAN)));
+        }
+        if let Some(d) = self.direction {
+            out.push(format!(
+                "stuck along v=[{:.2}, {:.2}, {:.2}] w=[{:.2}, {:.2}, {:.2}]",
+                d[0], d[1], d[2], d[3], d[4], d[5]
+            ));
+        }
+        if let (Some(a), Some(b)) = (&self.a, &self.b) {
+            out.push(format!("{a} – {b}"));
+        }
+        out.join("; ")
+    }
 }
 
 /// A candidate's verdict: the first failed stage in gate order.
@@ -58,6 +189,50 @@ impl Verdict {
             Self::Rejected { stage, .. } => Some(*stage),
         }
     }
+}
+
+/// What would let a rejected candidate pass, and its parts (computed by [`super::why_not`]).
+/// One stage's smallest changes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StageChanges {
+    /// Stage id.
+    pub stage: String,
+    /// Settings key (dotted, as `physv2a settings` prints them) → the value that passes it.
+    pub changes: BTreeMap<String, f64>,
+}
+
+/// A stage no threshold change can pass.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Blocked {
+    /// Stage id.
+    pub stage: String,
+    /// Why.
+    pub why: String,
+}
+
+/// What would let a rejected candidate pass.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WhyNot {
+    /// The stage that rejected it.
+    pub stage: String,
+    /// Every change needed, over every failed stage.
+    pub changes: BTreeMap<String, f64>,
+    /// The changes pass every stage without re-running anything (all classify-only, nothing
+    /// blocked, every stage measured).
+    pub passes: bool,
+    /// The stages it fails after the rejecting one, with their own changes.
+    pub then_fails: Vec<StageChanges>,
+    /// Keys among `changes` that change what is computed: a re-run decides.
+    pub needs_rerun: Vec<String>,
+    /// Stages no threshold can pass.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub blocked: Vec<Blocked>,
+    /// One line: `passes everything at joint_limit_margin ≤ 0.0194`, `needs changes to 3
+    /// thresholds`, ...
+    pub summary: String,
 }
 
 /// The six normalised terms of Eq. 20 and their weighted sum.
@@ -148,6 +323,9 @@ pub struct CandidateTrace {
     pub score: Option<f64>,
     /// Score terms.
     pub score_terms: Option<ScoreTerms>,
+    /// What would let it pass, for a rejected candidate ([`super::why_not`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub why_not: Option<WhyNot>,
 }
 
 impl CandidateTrace {
@@ -172,6 +350,7 @@ impl CandidateTrace {
             features: Features::default(),
             score: None,
             score_terms: None,
+            why_not: None,
         }
     }
 }

@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use super::candidate::{CandidateTrace, StageResult, Verdict, pose_row};
+use super::candidate::{CandidateTrace, StageDetail, StageResult, Verdict, pose_row};
 use super::settings::Settings;
 use super::stage::StageId;
 use crate::math::{Pose, Vec3};
@@ -77,6 +77,8 @@ pub struct GateContext<'a> {
     /// The `collision` stage's context ([`super::collision::CollisionContext::new`]); `Some`
     /// whenever `settings.collision_stage` is on.
     pub collision: Option<super::collision::CollisionContext>,
+    /// The robot's spherical wrist, if it has one (the singularity stage's classification).
+    pub wrist: Option<crate::robot::culprit::SphericalWrist>,
 }
 
 /// Time spent per stage (s) for one candidate.
@@ -110,6 +112,7 @@ fn stage_result(
         threshold,
         frame,
         quantity: quantity.into(),
+        detail: None,
     }
 }
 
@@ -133,53 +136,74 @@ fn fail(
     stage_result(stage, false, value, threshold, frame, quantity)
 }
 
-/// Workspace stage over the TCP trajectory.
+/// Workspace stage over the TCP trajectory: every waypoint above the table, within the
+/// sampled reach plus `workspace.reach_margin_m` of the shoulder, and outside the base
+/// cylinder. Each check's extreme over all waypoints is the value (the lowest TCP, the farthest
+/// from the shoulder, the nearest the base axis), in that order of precedence.
 pub fn workspace_stage(ctx: &GateContext<'_>, tcp: &[Pose]) -> StageResult {
     let ws = &ctx.settings.workspace;
     let max = ctx.shell.max_reach + ws.reach_margin_m;
-    let mut worst = (f64::NEG_INFINITY, 0);
+    let (mut low, mut far, mut near) = (
+        (f64::INFINITY, 0),
+        (f64::NEG_INFINITY, 0),
+        (f64::INFINITY, 0),
+    );
     for (t, p) in tcp.iter().enumerate() {
-        if p.pos.z < ctx.table_z {
-            return fail(
-                StageId::Workspace,
-                p.pos.z,
-                ctx.table_z,
-                Some(t),
-                "TCP height z (m) >= table",
-            );
+        if p.pos.z < low.0 {
+            low = (p.pos.z, t);
         }
         let d = (p.pos - ctx.shell.shoulder).norm();
-        if d > max {
-            return fail(
-                StageId::Workspace,
-                d,
-                max,
-                Some(t),
-                "distance from shoulder (m) <= max reach + margin",
-            );
+        if d > far.0 {
+            far = (d, t);
         }
         let r = p.pos.x.hypot(p.pos.y);
-        if r < ws.base_cylinder_radius_m {
-            return fail(
-                StageId::Workspace,
-                r,
-                ws.base_cylinder_radius_m,
-                Some(t),
-                "distance from base axis (m) >= cylinder radius",
-            );
-        }
-        if d - max > worst.0 {
-            worst = (d - max, t);
+        if r < near.0 {
+            near = (r, t);
         }
     }
-    let d = (tcp[worst.1].pos - ctx.shell.shoulder).norm();
-    pass(
-        StageId::Workspace,
-        d,
-        max,
-        Some(worst.1),
-        "distance from shoulder (m) <= max reach + margin",
-    )
+    let mut r = if low.0 < ctx.table_z {
+        fail(
+            StageId::Workspace,
+            low.0,
+            ctx.table_z,
+            Some(low.1),
+            "TCP height z (m) >= table",
+        )
+    } else if far.0 > max {
+        fail(
+            StageId::Workspace,
+            far.0,
+            max,
+            Some(far.1),
+            "distance from shoulder (m) <= max reach + margin",
+        )
+    } else if near.0 < ws.base_cylinder_radius_m {
+        fail(
+            StageId::Workspace,
+            near.0,
+            ws.base_cylinder_radius_m,
+            Some(near.1),
+            "distance from base axis (m) >= cylinder radius",
+        )
+    } else {
+        pass(
+            StageId::Workspace,
+            far.0,
+            max,
+            Some(far.1),
+            "distance from shoulder (m) <= max reach + margin",
+        )
+    };
+    let at = r.frame.unwrap_or(0).min(tcp.len().saturating_sub(1));
+    r.detail = Some(StageDetail {
+        pose: tcp.get(at).map(pose_row),
+        reach_m: Some(far.0),
+        max_reach_m: Some(ctx.shell.max_reach),
+        axis_distance_m: Some(near.0),
+        height_m: Some(low.0),
+        ..StageDetail::default()
+    });
+    r
 }
 
 /// QGMM stage; also returns the per-waypoint log-likelihoods.
@@ -191,10 +215,15 @@ pub fn qgmm_stage(ctx: &GateContext<'_>, tcp: &[Pose]) -> (StageResult, Vec<f64>
             |a, (t, v)| if v < a.1 { (t, v) } else { a },
         );
     let q = "QGMM log-likelihood >= tau";
-    let r = match ll.iter().position(|&v| v < ctx.tau) {
-        Some(t) => fail(StageId::Qgmm, ll[t], ctx.tau, Some(t), q),
-        None => pass(StageId::Qgmm, worst, ctx.tau, Some(worst_t), q),
+    let mut r = if worst < ctx.tau {
+        fail(StageId::Qgmm, worst, ctx.tau, Some(worst_t), q)
+    } else {
+        pass(StageId::Qgmm, worst, ctx.tau, Some(worst_t), q)
     };
+    r.detail = Some(StageDetail {
+        pose: tcp.get(worst_t).map(pose_row),
+        ..StageDetail::default()
+    });
     (r, ll)
 }
 
@@ -273,6 +302,8 @@ pub struct CandidateState<'a> {
     pub tcp_from_object: Pose,
     /// Start-IK solution (best effort when `start_ik` failed).
     pub q0: Option<Vec<f64>>,
+    /// End-IK solution (best effort when `end_ik` failed).
+    pub qe: Option<Vec<f64>>,
     /// Joint steps between consecutive waypoints, once computed.
     pub steps: Option<Vec<f64>>,
     /// The trace being built.
@@ -301,7 +332,7 @@ impl CandidateState<'_> {
             limit_zone: ik.limit_zone,
             limit_gain: ik.limit_gain,
             limit_iters: ik.limit_iters,
-            restart_margin: s.joint_limit_margin,
+            restart_margin: ik.limit_clearance,
             ..IkOptions::default()
         }
     }
@@ -446,7 +477,7 @@ fn stage_qgmm(c: &mut CandidateState<'_>, _: &mut Data) -> Option<StageResult> {
 }
 
 /// Start IK from the home seed, then seeded restarts; a converged branch that sits within
-/// ε_limit of a limit does not end the restarts while some remain.
+/// `ik.limit_clearance` of a limit does not end the restarts while some remain.
 fn stage_start_ik(c: &mut CandidateState<'_>, data: &mut Data) -> Option<StageResult> {
     let ik = &c.ctx.settings.ik;
     let mut q0 = vec![0.0; c.ctx.model.dof()];
@@ -482,6 +513,7 @@ fn stage_end_ik(c: &mut CandidateState<'_>, data: &mut Data) -> Option<StageResu
     };
     let mut qe = vec![0.0; c.ctx.model.dof()];
     let r = robot::solve_into(c.ctx.model, data, &c.tcp[n - 1], q0, &opts, &mut qe);
+    c.qe = Some(qe);
     Some(ik_stage(
         StageId::EndIk,
         r.pos_err,
@@ -500,7 +532,15 @@ fn stage_full_ik(c: &mut CandidateState<'_>, data: &mut Data) -> Option<StageRes
     let seq = robot::solve_sequence(c.ctx.model, data, &c.tcp, q0, &seq_opts, !c.all_stages);
     let tol = |t: usize| robot::sequential::acceptance(&seq_opts, t, n);
     let r = match seq.first_failure {
-        Some(t) => {
+        Some(_) => {
+            // The worst waypoint solved, by its residual relative to its tolerance.
+            let ratio = |t: usize| {
+                let (tp, tr) = tol(t);
+                (seq.pos_err[t] / tp).max(seq.rot_err[t] / tr)
+            };
+            let t = (0..seq.pos_err.len().min(seq.rot_err.len()))
+                .max_by(|&a, &b| ratio(a).total_cmp(&ratio(b)))
+                .unwrap_or(0);
             let (tp, tr) = tol(t);
             ik_stage(StageId::FullIk, seq.pos_err[t], seq.rot_err[t], tp, tr, t)
         }
@@ -548,9 +588,10 @@ fn stage_joint_limit(c: &mut CandidateState<'_>, _: &mut Data) -> Option<StageRe
     let m = &c.trace.limit_margin;
     let (mt, mv) = argmin(m);
     let q = "normalised joint-limit margin >= epsilon_limit";
-    Some(match m.iter().position(|&v| v < eps_limit) {
-        Some(t) => fail(StageId::JointLimit, m[t], eps_limit, Some(t), q),
-        None => pass(StageId::JointLimit, mv, eps_limit, Some(mt), q),
+    Some(if mv < eps_limit {
+        fail(StageId::JointLimit, mv, eps_limit, Some(mt), q)
+    } else {
+        pass(StageId::JointLimit, mv, eps_limit, Some(mt), q)
     })
 }
 
@@ -562,9 +603,10 @@ fn stage_continuity(c: &mut CandidateState<'_>, _: &mut Data) -> Option<StageRes
     let steps = c.steps.as_deref().unwrap_or_default();
     let (st, sv) = argmax(steps);
     let q = "joint step norm (rad) <= epsilon_dq";
-    Some(match steps.iter().position(|&d| d > max) {
-        Some(t) => fail(StageId::Continuity, steps[t], max, Some(t + 1), q),
-        None => pass(StageId::Continuity, sv, max, Some(st + 1), q),
+    Some(if sv > max {
+        fail(StageId::Continuity, sv, max, Some(st + 1), q)
+    } else {
+        pass(StageId::Continuity, sv, max, Some(st + 1), q)
     })
 }
 
@@ -575,30 +617,32 @@ fn stage_singularity(c: &mut CandidateState<'_>, data: &mut Data) -> Option<Stag
     let s = c.ctx.settings;
     let (sig, kap) = (&c.trace.sigma_min, &c.trace.kappa);
     let (smt, smv) = argmin(sig);
-    let bad_sigma = sig.iter().position(|&v| v < s.sigma_min_safe);
-    let bad_kappa = kap.iter().position(|&v| v > s.kappa_safe);
-    Some(match (bad_sigma, bad_kappa) {
-        (Some(a), b) if b.is_none_or(|b| a <= b) => fail(
-            StageId::Singularity,
-            sig[a],
-            s.sigma_min_safe,
-            Some(a),
-            "sigma_min(J_s) >= sigma_safe",
-        ),
-        (_, Some(b)) => fail(
-            StageId::Singularity,
-            kap[b],
-            s.kappa_safe,
-            Some(b),
-            "kappa(J_s) <= kappa_safe",
-        ),
-        _ => pass(
+    let (kmt, kmv) = argmax(kap);
+    // The worst σ_min first (it is the paper's primary test), then the worst κ.
+    Some(if smv < s.sigma_min_safe {
+        fail(
             StageId::Singularity,
             smv,
             s.sigma_min_safe,
             Some(smt),
             "sigma_min(J_s) >= sigma_safe",
-        ),
+        )
+    } else if kmv > s.kappa_safe {
+        fail(
+            StageId::Singularity,
+            kmv,
+            s.kappa_safe,
+            Some(kmt),
+            "kappa(J_s) <= kappa_safe",
+        )
+    } else {
+        pass(
+            StageId::Singularity,
+            smv,
+            s.sigma_min_safe,
+            Some(smt),
+            "sigma_min(J_s) >= sigma_safe",
+        )
     })
 }
 
@@ -663,6 +707,90 @@ fn stage_joint_speed(c: &mut CandidateState<'_>, _: &mut Data) -> Option<StageRe
     })
 }
 
+/// `r` with its culprit ([`StageDetail`]) at its frame, where the stage left none.
+fn with_detail(st: &CandidateState<'_>, mut r: StageResult, data: &mut Data) -> StageResult {
+    if r.detail.is_none() {
+        r.detail = detail(st, &r, data);
+    }
+    r
+}
+
+/// The culprit of a joint-space, IK or collision stage's result at its frame.
+fn detail(st: &CandidateState<'_>, r: &StageResult, data: &mut Data) -> Option<StageDetail> {
+    use crate::robot::culprit;
+    let model = st.ctx.model;
+    let name = |k: usize| model.joints[k].name.clone();
+    let t = r.frame?;
+    let ik = |q: &[f64], target: &Pose, data: &mut Data| {
+        let (p, w) = culprit::residual(model, data, q, target);
+        StageDetail {
+            position_m: Some([p.x, p.y, p.z]),
+            rotation_rad: Some([w.x, w.y, w.z]),
+            at_limits: Some(
+                culprit::at_limits(model, q, 1e-9)
+                    .into_iter()
+                    .map(name)
+                    .collect(),
+            ),
+            ..StageDetail::default()
+        }
+    };
+    match r.stage {
+        StageId::StartIk => Some(ik(st.q0.as_deref()?, st.tcp.first()?, data)),
+        StageId::EndIk => Some(ik(st.qe.as_deref()?, st.tcp.last()?, data)),
+        StageId::FullIk => {
+            let q = st.trace.joints.as_ref()?.get(t)?;
+            Some(ik(q, st.tcp.get(t)?, data))
+        }
+        StageId::JointLimit => {
+            let q = st.joints()?.get(t)?;
+            let c = culprit::limit_culprit(model, q, st.ctx.settings.eps)?;
+            Some(StageDetail {
+                joint: Some(name(c.joint)),
+                limit: Some(if c.upper { "upper" } else { "lower" }.into()),
+                q: Some(c.q),
+                bound: Some(c.bound),
+                ..StageDetail::default()
+            })
+        }
+        StageId::Continuity | StageId::JointSpeed => {
+            let j = st.joints()?;
+            let (a, b) = (j.get(t.checked_sub(1)?)?, j.get(t)?);
+            let (k, step) = culprit::step_culprit(model, a, b);
+            Some(StageDetail {
+                joint: Some(name(k)),
+                step: Some(step),
+                ..StageDetail::default()
+            })
+        }
+        StageId::Singularity => {
+            let q = st.joints()?.get(t)?;
+            let l0 = st.ctx.settings.l0_m;
+            let mut d = StageDetail {
+                direction: Some(culprit::singular_direction(model, data, q, l0)),
+                ..StageDetail::default()
+            };
+            if let Some(w) = st.ctx.wrist
+                && let Some(k) = w.kinds(model, data, q)
+            {
+                d.kind = Some(k.nearest().0.into());
+                (d.wrist, d.elbow, d.shoulder) = (Some(k.wrist), Some(k.elbow), Some(k.shoulder));
+            }
+            Some(d)
+        }
+        StageId::Collision => {
+            let w = st.trace.collision.as_ref()?.worst.as_ref()?;
+            Some(StageDetail {
+                a: Some(w.a.clone()),
+                b: Some(w.b.clone()),
+                frame_at: w.frame_at,
+                ..StageDetail::default()
+            })
+        }
+        StageId::Workspace | StageId::Qgmm => None,
+    }
+}
+
 /// The grasp's TCP → object frame at the grasp frame (inverse of Eq. 3).
 pub(crate) fn tcp_from_object(ctx: &GateContext<'_>, grasp: &Pose) -> Pose {
     ctx.object.first().map_or(Pose::IDENTITY, |o0| {
@@ -699,11 +827,14 @@ pub fn evaluate(
         tcp_from_object,
         all_stages,
         q0: None,
+        qe: None,
         steps: None,
         trace,
     };
     for (stage, f) in stage_order(ctx.settings) {
-        let Some(r) = clock.time(super::timing::Timing::Stage(stage), || f(&mut st, data)) else {
+        let Some(r) = clock.time(super::timing::Timing::Stage(stage), || {
+            f(&mut st, data).map(|r| with_detail(&st, r, data))
+        }) else {
             break;
         };
         let c = &mut st.trace;
@@ -762,6 +893,7 @@ pub fn revalidate(
         tcp_from_object: tcp_from_object(ctx, grasp),
         all_stages: true,
         q0: joints.first().cloned(),
+        qe: joints.last().cloned(),
         steps: None,
         trace: CandidateTrace {
             joints: Some(joints.to_vec()),
@@ -809,7 +941,9 @@ pub fn revalidate(
             }
             _ => f(&mut st, data),
         };
-        let Some(r) = r else { break };
+        let Some(r) = r.map(|r| with_detail(&st, r, data)) else {
+            break;
+        };
         out.push(r);
     }
     out

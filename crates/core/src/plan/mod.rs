@@ -17,6 +17,7 @@ pub mod settings;
 pub mod stage;
 pub mod timing;
 pub mod trace;
+pub mod why_not;
 
 use std::time::Instant;
 
@@ -166,6 +167,7 @@ impl Planner<'_> {
             table_z,
             times: &scene.times,
             object: &scene.object,
+            wrist: crate::robot::culprit::SphericalWrist::detect(model),
             collision: collision::CollisionContext::new(
                 model,
                 self.geometry,
@@ -203,6 +205,9 @@ impl Planner<'_> {
             cands.push(c);
         }
         let stages: Vec<StageId> = gate::stage_order(s).iter().map(|(id, _)| *id).collect();
+        for c in &mut cands {
+            c.why_not = why_not::why_not(c, s, table_z, &stages);
+        }
         let survivors: Vec<usize> = cands
             .iter()
             .filter(|c| c.verdict.passed())
@@ -409,6 +414,7 @@ impl Planner<'_> {
             times: &scene.times,
             object: &scene.object,
             home: self.home.clone(),
+            wrist: crate::robot::culprit::SphericalWrist::detect(self.model),
             collision: collision::CollisionContext::new(
                 self.model,
                 self.geometry,

@@ -155,6 +155,11 @@ pub struct IkSettings {
     pub limit_gain: f64,
     /// Iterations after convergence that the null-space term may use per solve.
     pub limit_iters: usize,
+    /// IK effort, not a verdict: a converged start or end solution whose normalised joint-limit
+    /// margin (Eq. 10) is below this does not end the seeded restarts while some remain. Its
+    /// default equals `joint_limit_margin`'s, so the gate measures what it did when the two
+    /// were one setting; `joint_limit_margin` itself only classifies.
+    pub limit_clearance: f64,
 }
 
 impl Default for IkSettings {
@@ -174,6 +179,7 @@ impl Default for IkSettings {
             limit_zone: crate::robot::LIMIT_ZONE,
             limit_gain: 0.5,
             limit_iters: 12,
+            limit_clearance: 0.02,
         }
     }
 }
@@ -575,6 +581,7 @@ impl Settings {
         }
         within("ik.limit_zone", ik.limit_zone, 0.0, 0.5)?;
         within("ik.limit_gain", ik.limit_gain, 0.0, 1.0)?;
+        within("ik.limit_clearance", ik.limit_clearance, 0.0, 0.5)?;
         if let Home::Joints(q) = &ik.home
             && let Some(i) = q.iter().position(|v| !v.is_finite())
         {

@@ -8,6 +8,7 @@
 
 mod chain;
 pub mod collision;
+pub mod culprit;
 mod data;
 mod home;
 mod identity;
