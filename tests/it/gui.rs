@@ -409,3 +409,54 @@ fn an_obstacle_toggles_off_from_the_list_and_the_gate_reruns() {
         |t: &physv2a_core::plan::Trace| t.candidates.iter().filter(|c| c.verdict.passed()).count();
     assert!(passed(&second) >= passed(&first));
 }
+
+#[test]
+fn why_not_applies_the_smallest_change_as_an_undoable_edit() {
+    let settings = Settings {
+        all_stages: true,
+        ..Settings::default()
+    };
+    let a = app_for(
+        &asset("scenes/tray.json"),
+        settings.clone(),
+        &physv2a_core::robot::collision::MeshSearch::from_env(),
+        Method::M2,
+    );
+    let mut h = harness(a);
+    settle(&mut h);
+    let t = h.state().trace.clone().unwrap();
+    // A candidate one classify-only change away from passing everything.
+    let c = t
+        .candidates
+        .iter()
+        .find(|c| {
+            c.why_not
+                .as_ref()
+                .is_some_and(|w| w.passes && w.changes == w.stage_changes)
+        })
+        .expect("the tray has a candidate one change from passing");
+    let (id, w) = (c.id, c.why_not.clone().unwrap());
+    h.state_mut().selected = Some(id);
+    h.state_mut().plot = physv2a_panel::app::PlotKind::Joints;
+    h.run_steps(3);
+    snapshot(&mut h, "panel_why_not");
+    h.get_by_label(&format!("apply the smallest change ({})", w.stage))
+        .click();
+    settle(&mut h);
+    let after = h.state().trace.clone().unwrap();
+    assert!(
+        after.candidates[id].verdict.passed(),
+        "#{id} with {:?}: {:?}",
+        w.changes,
+        after.candidates[id].verdict
+    );
+    assert_ne!(h.state().edit.settings, settings);
+    h.get_by_label("Undo").click();
+    settle(&mut h);
+    assert_eq!(h.state().edit.settings, settings);
+    assert!(
+        !h.state().trace.as_ref().unwrap().candidates[id]
+            .verdict
+            .passed()
+    );
+}

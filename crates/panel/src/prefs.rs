@@ -32,6 +32,9 @@ pub enum SortBy {
     Score,
     /// Rejecting stage (gate order).
     Stage,
+    /// Closest to passing (the why-not's distance: passed first, then the fewest threshold
+    /// changes, classify-only before needs-a-re-run, blocked last).
+    Closest,
 }
 
 /// What the per-frame plot shows.
@@ -46,6 +49,10 @@ pub enum PlotKind {
     Airm,
     /// Joint-limit margin.
     Margin,
+    /// Joint values against both limits, the culprit joint highlighted.
+    Joints,
+    /// The joint step per frame against ε_Δq, the culprit joint highlighted.
+    Steps,
     /// The `collision` stage: signed distance of the closest pair and the distance it must keep.
     Clearance,
     /// Applied Δξ on one axis against its bound.

@@ -218,6 +218,8 @@ pub struct Blocked {
 pub struct WhyNot {
     /// The stage that rejected it.
     pub stage: String,
+    /// That stage's own changes (the smallest edit that gets it past the rejecting stage).
+    pub stage_changes: BTreeMap<String, f64>,
     /// Every change needed, over every failed stage.
     pub changes: BTreeMap<String, f64>,
     /// The changes pass every stage without re-running anything (all classify-only, nothing

@@ -282,13 +282,16 @@ pub fn why_not(
 ) -> Option<WhyNot> {
     let first = c.failures.first()?;
     let mut all = BTreeMap::new();
+    let mut own = BTreeMap::new();
     let mut then_fails = Vec::new();
     let mut blocked = Vec::new();
     for (k, f) in c.failures.iter().enumerate() {
         match stage_changes(c, f, settings, table_z) {
             Ok(ch) => {
                 all.extend(ch.iter().map(|(a, b)| (a.clone(), *b)));
-                if k > 0 {
+                if k == 0 {
+                    own.clone_from(&ch);
+                } else {
                     then_fails.push(StageChanges {
                         stage: f.stage.as_str().into(),
                         changes: ch,
@@ -305,8 +308,8 @@ pub fn why_not(
         if !c.stages.iter().any(|r| r.stage == *s) {
             blocked.push(Blocked {
                 stage: s.as_str().into(),
-                why: "not measured (the evaluation stopped earlier; `run --why-not` measures \
-                      every stage)"
+                why: "not measured: the evaluation stopped at the first failure (measure every \
+                      stage: `run --why-not`, or \"all stages\" in the panel)"
                     .into(),
             });
         }
@@ -341,6 +344,7 @@ pub fn why_not(
     };
     Some(WhyNot {
         stage: first.stage.as_str().into(),
+        stage_changes: own,
         changes: all,
         passes,
         then_fails,

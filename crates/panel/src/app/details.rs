@@ -5,6 +5,14 @@ use egui::RichText;
 
 use super::{AMBER, GREEN, ORANGE, PanelApp, RED};
 
+/// `key = value` per line.
+fn format_changes(c: &std::collections::BTreeMap<String, f64>) -> String {
+    c.iter()
+        .map(|(k, v)| format!("{k} = {v}"))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
 impl PanelApp {
     pub(super) fn details(&mut self, ui: &mut egui::Ui) {
         let Some(t) = &self.trace else { return };
@@ -124,6 +132,51 @@ impl PanelApp {
                     ui.end_row();
                 }
             });
+        // The culprit of each failure: which joint, direction or pair.
+        for f in &c.failures {
+            if let Some(d) = f
+                .detail
+                .as_ref()
+                .map(|d| d.describe())
+                .filter(|d| !d.is_empty())
+            {
+                ui.label(format!("{}: {d}", f.stage.as_str()));
+            }
+        }
+        let mut apply = None;
+        if let Some(w) = &c.why_not {
+            ui.separator();
+            let color = if w.passes { GREEN } else { AMBER };
+            ui.colored_label(color, format!("why not: {}", w.summary));
+            for b in &w.blocked {
+                ui.small(format!("{}: {}", b.stage, b.why));
+            }
+            if !w.needs_rerun.is_empty() {
+                ui.small(format!(
+                    "needs a re-run (changes what is computed): {}",
+                    w.needs_rerun.join(", ")
+                ));
+            }
+            ui.horizontal(|ui| {
+                if !w.stage_changes.is_empty()
+                    && ui
+                        .button(format!("apply the smallest change ({})", w.stage))
+                        .on_hover_text(format_changes(&w.stage_changes))
+                        .clicked()
+                {
+                    apply = Some(w.stage_changes.clone());
+                }
+                if w.passes
+                    && w.changes.len() > w.stage_changes.len()
+                    && ui
+                        .button("apply all")
+                        .on_hover_text(format_changes(&w.changes))
+                        .clicked()
+                {
+                    apply = Some(w.changes.clone());
+                }
+            });
+        }
         if let Some(w) = c.collision.as_ref().and_then(|x| x.worst.as_ref()) {
             let text = format!(
                 "closest pair: {} – {}, {:.1} mm (needs {:.1} mm) at frame {}",
@@ -138,6 +191,18 @@ impl PanelApp {
             } else {
                 ui.label(text);
             }
+        }
+        if let Some(changes) = apply {
+            // An ordinary edit: undo restores the thresholds.
+            match physv2a_core::plan::why_not::apply(&self.edit.settings, &changes) {
+                Ok(s) => {
+                    let before = self.edit.clone();
+                    self.edit.settings = s;
+                    self.apply(before);
+                }
+                Err(e) => self.error = Some(e.to_string()),
+            }
+            return;
         }
         if !self.stable_display {
             let tm: Vec<String> = t

@@ -109,6 +109,10 @@ impl PanelApp {
             ui.label("collision stage");
             ui.checkbox(&mut s.collision_stage, "");
             ui.end_row();
+            ui.label("all stages (why-not)")
+                .on_hover_text("measure every stage of every candidate, so each rejection says what would let it pass");
+            ui.checkbox(&mut s.all_stages, "");
+            ui.end_row();
             row(
                 ui,
                 "table margin (m)",

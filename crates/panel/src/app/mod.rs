@@ -67,6 +67,30 @@ pub struct PanelApp {
     pub live_status: Option<String>,
 }
 
+/// "Closest to passing" (README "Why not"): passed first, then rejected candidates by their
+/// why-not distance, those without one last.
+fn closeness(c: &CandidateTrace) -> (usize, (usize, usize, usize)) {
+    if c.verdict.passed() {
+        return (0, (0, 0, 0));
+    }
+    c.why_not.as_ref().map_or((2, (0, 0, 0)), |w| {
+        (1, physv2a_core::plan::why_not::distance(w))
+    })
+}
+
+/// The plot of the quantity that rejected `c` (none for a pass or a stage without one).
+pub(crate) fn failing_plot(c: &CandidateTrace) -> Option<PlotKind> {
+    let f = c.failures.first()?;
+    Some(match f.stage {
+        StageId::JointLimit => PlotKind::Margin,
+        StageId::Continuity => PlotKind::Steps,
+        StageId::Singularity if f.quantity.starts_with("kappa") => PlotKind::Kappa,
+        StageId::Singularity => PlotKind::Sigma,
+        StageId::Collision => PlotKind::Clearance,
+        _ => return None,
+    })
+}
+
 const GREEN: Color32 = Color32::from_rgb(60, 190, 90);
 const RED: Color32 = Color32::from_rgb(230, 80, 70);
 const AMBER: Color32 = Color32::from_rgb(240, 170, 40);
@@ -78,6 +102,8 @@ fn plot_name(p: PlotKind) -> String {
         PlotKind::Kappa => "log10 κ(J_s)".into(),
         PlotKind::Airm => "AIRM to target".into(),
         PlotKind::Margin => "joint-limit margin".into(),
+        PlotKind::Joints => "joints vs limits".into(),
+        PlotKind::Steps => "joint steps".into(),
         PlotKind::Clearance => "collision distance".into(),
         PlotKind::DeltaXi(k) => format!("Δ{} vs bound", AXES[k]),
         PlotKind::Map => "singularity map".into(),
@@ -334,6 +360,7 @@ impl PanelApp {
             SortBy::Stage => {
                 v.sort_by_key(|c| c.verdict.stage().map_or(usize::MAX, |s| s as usize));
             }
+            SortBy::Closest => v.sort_by_key(|c| closeness(c)),
         }
         v.iter().map(|c| c.id).collect()
     }

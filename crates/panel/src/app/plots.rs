@@ -16,6 +16,8 @@ impl PanelApp {
                 PlotKind::Kappa,
                 PlotKind::Airm,
                 PlotKind::Margin,
+                PlotKind::Joints,
+                PlotKind::Steps,
                 PlotKind::Clearance,
                 PlotKind::Map,
             ] {
@@ -48,11 +50,25 @@ impl PanelApp {
         if plot != PlotKind::Map {
             p = p.legend(Legend::default());
         }
-        p.x_axis_label(if plot == PlotKind::Map {
+        // Tick labels in the text colour at full strength from 14 points apart (egui_plot's
+        // default fades them until they are far apart: too faint to read in a short plot).
+        let tick = ui.visuals().strong_text_color();
+        let x_label = if plot == PlotKind::Map {
             "log10 worst σ_min(J_s)   (y: log10 worst κ)"
         } else {
             "frame"
-        })
+        };
+        p.custom_x_axes(vec![
+            egui_plot::AxisHints::new_x()
+                .label(x_label)
+                .tick_label_color(tick)
+                .label_spacing(30.0..=50.0),
+        ])
+        .custom_y_axes(vec![
+            egui_plot::AxisHints::new_y()
+                .tick_label_color(tick)
+                .label_spacing(14.0..=20.0),
+        ])
         .show(ui, |pu| {
             match plot {
                 PlotKind::Sigma => {
@@ -98,6 +114,44 @@ impl PanelApp {
                         Line::new("margin", PlotPoints::from(series(&c.limit_margin))).color(GREEN),
                     );
                     pu.hline(HLine::new("ε_limit", s.joint_limit_margin).color(RED));
+                }
+                PlotKind::Joints | PlotKind::Steps => {
+                    // One line per joint, the failure's culprit thick and amber.
+                    let culprit = c
+                        .failures
+                        .iter()
+                        .find_map(|f| f.detail.as_ref().and_then(|d| d.joint.clone()));
+                    if let (Some(j), Some(model)) =
+                        (c.joints.as_ref(), Some(&self.ws.context.model))
+                    {
+                        for (k, joint) in model.joints.iter().enumerate() {
+                            let hot = culprit.as_deref() == Some(joint.name.as_str());
+                            let v: Vec<f64> = if plot == PlotKind::Joints {
+                                let r = (joint.upper - joint.lower).max(1e-12);
+                                j.iter().map(|q| (q[k] - joint.lower) / r).collect()
+                            } else {
+                                j.windows(2).map(|w| (w[1][k] - w[0][k]).abs()).collect()
+                            };
+                            let first = if plot == PlotKind::Steps { 1.0 } else { 0.0 };
+                            let pts: Vec<[f64; 2]> = v
+                                .iter()
+                                .enumerate()
+                                .map(|(i, y)| [i as f64 + first, *y])
+                                .collect();
+                            let line = Line::new(joint.name.clone(), PlotPoints::from(pts));
+                            pu.line(if hot {
+                                line.color(AMBER).width(3.0)
+                            } else {
+                                line.width(1.0)
+                            });
+                        }
+                    }
+                    if plot == PlotKind::Joints {
+                        pu.hline(HLine::new("lower limit", 0.0).color(RED));
+                        pu.hline(HLine::new("upper limit", 1.0).color(RED));
+                    } else {
+                        pu.hline(HLine::new("ε_Δq", s.continuity_max_step_rad).color(RED));
+                    }
                 }
                 PlotKind::Clearance => {
                     if let Some(ct) = &c.collision {
@@ -183,13 +237,36 @@ impl PanelApp {
                 pu.hline(HLine::new("κ_safe", physv2a_core::view::map_y(s.kappa_safe)).color(RED));
                 return;
             }
-            // The selected candidate's failing frame.
-            if let Some(f) = c.failures.first().and_then(|f| f.frame) {
-                pu.points(
-                    Points::new("first failure", vec![[f as f64, 0.0]])
-                        .radius(4.0)
-                        .color(RED),
-                );
+            // The selected candidate's failure, at its frame and value in this plot's units.
+            if let Some(f) = c.failures.first()
+                && let Some(t) = f.frame
+            {
+                let y = match plot {
+                    PlotKind::Sigma => c.sigma_min.get(t).copied(),
+                    PlotKind::Kappa => c.kappa.get(t).map(|k| lk(*k)),
+                    PlotKind::Margin => c.limit_margin.get(t).copied(),
+                    PlotKind::Steps if f.stage == physv2a_core::plan::StageId::Continuity => {
+                        f.detail.as_ref().and_then(|d| d.step)
+                    }
+                    PlotKind::Joints if f.stage == physv2a_core::plan::StageId::JointLimit => {
+                        f.detail.as_ref().and_then(|d| {
+                            let m = &self.ws.context.model;
+                            let j = m
+                                .joints
+                                .iter()
+                                .find(|j| Some(&j.name) == d.joint.as_ref())?;
+                            Some((d.q? - j.lower) / (j.upper - j.lower).max(1e-12))
+                        })
+                    }
+                    _ => None,
+                };
+                if let Some(y) = y.filter(|y| y.is_finite()) {
+                    pu.points(
+                        Points::new(format!("{} failure", f.stage.as_str()), vec![[t as f64, y]])
+                            .radius(5.0)
+                            .color(RED),
+                    );
+                }
             }
         });
     }

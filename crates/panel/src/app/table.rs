@@ -34,6 +34,11 @@ impl PanelApp {
             ui.selectable_value(&mut self.sort, SortBy::Confidence, "confidence");
             ui.selectable_value(&mut self.sort, SortBy::Score, "score");
             ui.selectable_value(&mut self.sort, SortBy::Stage, "stage");
+            ui.selectable_value(&mut self.sort, SortBy::Closest, "closest to passing")
+                .on_hover_text(
+                    "passed first, then the fewest threshold changes that let a rejected \
+                     candidate pass (needs every stage measured: \"all stages\" in the editor)",
+                );
         });
         let ids = self.visible_ids();
         egui::ScrollArea::vertical()
@@ -66,6 +71,10 @@ impl PanelApp {
                                 .clicked()
                             {
                                 self.selected = Some(id);
+                                // Open the plot of the quantity that rejected it.
+                                if let Some(p) = super::failing_plot(c) {
+                                    self.plot = p;
+                                }
                             }
                             ui.label(format!("{:.3}", c.confidence));
                             match &c.verdict {
