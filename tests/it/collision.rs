@@ -130,6 +130,7 @@ fn allowed_pairs_follow_moveits_rules() {
 
 #[test]
 fn mesh_urdf_resolves_package_paths_and_hulls() {
+    physv2a_interop::formats::install();
     let urdf = format!(
         "{}/tests/it/fixtures/mesh_pkg/demo_arm/mesh_arm.urdf",
         env!("CARGO_MANIFEST_DIR")
@@ -309,6 +310,7 @@ fn write_urdf(dir: &std::path::Path, geometry: &str) -> String {
 
 #[test]
 fn bad_geometry_exits_2_naming_link_and_field() {
+    physv2a_interop::formats::install();
     let dir = tempfile::tempdir().unwrap();
     for (geometry, needle) in [
         (r#"<sphere radius="-0.1"/>"#, "sphere radius -0.1"),
@@ -681,6 +683,7 @@ fn obstacles_reject_what_passes_through_them_and_name_themselves() {
 
 #[test]
 fn bad_obstacles_exit_2_naming_the_obstacle_and_field() {
+    physv2a_interop::formats::install();
     let flat = |_: usize| 0.15;
     for (obs, needle) in [
         (
@@ -725,6 +728,7 @@ fn bad_obstacles_exit_2_naming_the_obstacle_and_field() {
 
 #[test]
 fn a_concave_mesh_obstacle_decomposes_into_convex_parts() {
+    physv2a_interop::formats::install();
     // A U-shaped channel the object is carried through: its convex hull fills the channel and
     // blocks the path; its convex decomposition (VHACD) keeps the floor and the walls apart and
     // lets it through.
@@ -793,6 +797,7 @@ fn a_concave_mesh_obstacle_decomposes_into_convex_parts() {
 
 #[test]
 fn a_session_pins_its_mesh_obstacles() {
+    physv2a_interop::formats::install();
     // The session embeds the mesh's resolved path and its SHA-256; a changed mesh is refused.
     let dir = tempfile::tempdir().unwrap();
     let mesh = dir.path().join("channel.obj");

@@ -31,6 +31,7 @@ pub(crate) fn app_for(
     search: &physv2a_core::robot::collision::MeshSearch,
     method: Method,
 ) -> PanelApp {
+    physv2a_interop::formats::install();
     let p = std::path::Path::new(path);
     let scene = Scene::load(p).unwrap();
     let mask = physv2a_core::smask::suggest_heuristic(&scene).unwrap();

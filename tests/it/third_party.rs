@@ -10,6 +10,8 @@ use std::path::{Path, PathBuf};
 use crate::common::run;
 
 fn robots_dir() -> PathBuf {
+    // The library calls below read the robots' meshes.
+    physv2a_interop::formats::install();
     let d = std::env::var_os("PHYSV2A_ERD_ROBOTS")
         .map(PathBuf::from)
         .filter(|p| !p.as_os_str().is_empty());

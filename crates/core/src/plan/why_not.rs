@@ -304,15 +304,20 @@ pub fn why_not(
             }),
         }
     }
-    for s in stages {
-        if !c.stages.iter().any(|r| r.stage == *s) {
-            blocked.push(Blocked {
-                stage: s.as_str().into(),
-                why: "not measured: the evaluation stopped at the first failure (measure every \
-                      stage: `run --why-not`, or \"all stages\" in the panel)"
-                    .into(),
-            });
-        }
+    let unmeasured: Vec<&str> = stages
+        .iter()
+        .filter(|s| !c.stages.iter().any(|r| r.stage == **s))
+        .map(|s| s.as_str())
+        .collect();
+    if let Some(first_unmeasured) = unmeasured.first() {
+        blocked.push(Blocked {
+            stage: (*first_unmeasured).into(),
+            why: format!(
+                "not measured: {} (the evaluation stopped at the first failure; measure every \
+                 stage: `run --why-not`, or \"all stages\" in the panel)",
+                unmeasured.join(", ")
+            ),
+        });
     }
     if blocked.is_empty()
         && let Err(e) = apply(settings, &all)
@@ -333,7 +338,13 @@ pub fn why_not(
         .map(|(k, v)| format!("{k} {} {}", direction(k), short(*v)))
         .collect::<Vec<_>>()
         .join(", ");
-    let summary = if !blocked.is_empty() {
+    let own_text = own_list(&own);
+    let summary = if !unmeasured.is_empty() && blocked.len() == 1 && !own.is_empty() {
+        format!(
+            "passes {} at {own_text}; the stages after it were not measured",
+            first.stage.as_str()
+        )
+    } else if !blocked.is_empty() {
         format!("cannot pass by thresholds alone: {}", blocked[0].why)
     } else if passes && all.len() == 1 {
         format!("passes everything at {list}")
@@ -352,6 +363,14 @@ pub fn why_not(
         blocked,
         summary,
     })
+}
+
+/// `key ≤ value, ...`.
+fn own_list(m: &BTreeMap<String, f64>) -> String {
+    m.iter()
+        .map(|(k, v)| format!("{k} {} {}", direction(k), short(*v)))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Four significant digits, in scientific notation below 10⁻³ and above 10⁵.
