@@ -11,7 +11,9 @@ use physv2a_core::plan::Trace;
 /// 3D world on the left; singularity map, funnel, time series and the reasons on the right.
 pub fn default_blueprint(t: &Trace) -> Blueprint {
     let world = Spatial3DView::new("World: candidates, robot, ellipsoids").with_origin("/world");
-    let map = Spatial2DView::new("Singularity map: worst σ_min(J_s) → vs worst κ ↑ (log-log)")
+    let map = Spatial2DView::new(
+        "Singularity map: worst σ_min(J_s) → vs worst κ(J_s) ↑, log-log · white: selected, orange: refined",
+    )
         .with_origin("/singularity_map");
     let funnel = BarChartView::new("Gate funnel").with_origin("/gate/funnel");
     let series = TimeSeriesView::new("Selected trajectory").with_origin("/selected/series");

@@ -64,12 +64,15 @@ impl MapScale {
         (-(k - self.y0) / (self.y1 - self.y0) * MAP_H) as f32
     }
 
-    /// Decades inside `[a, b]`, thinned to at most three (labels keep their size in pixels,
-    /// so a small view fits only a few).
+    /// The first and last decade inside `[a, b]` (labels keep their size in pixels, so a small
+    /// view fits only two an axis).
     fn decades(a: f64, b: f64) -> Vec<i32> {
-        let all: Vec<i32> = (a.ceil() as i32..=b.floor() as i32).collect();
-        let step = all.len().div_ceil(3).max(1);
-        all.into_iter().step_by(step).collect()
+        let (lo, hi) = (a.ceil() as i32, b.floor() as i32);
+        match hi - lo {
+            d if d < 0 => Vec::new(),
+            0 => vec![lo],
+            _ => vec![lo, hi],
+        }
     }
 }
 
@@ -150,13 +153,10 @@ fn log_singularity_map(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStre
     )?;
     rec.log_static(
         "singularity_map/threshold_labels",
-        &Points2D::new([[sx + 0.35, -h + 0.15], [w - 0.45, ky - 0.15]])
+        &Points2D::new([[sx + 0.35, -h + 0.15], [0.45, ky - 0.15]])
             .with_radii([0.001])
             .with_colors([Color::from_rgb(230, 60, 60), Color::from_rgb(230, 60, 60)])
-            .with_labels([
-                format!("σ_safe {}", st.sigma_min_safe),
-                format!("κ_safe {}", st.kappa_safe),
-            ]),
+            .with_labels(["σ_safe", "κ_safe"]),
     )?;
     // Frame and decade ticks.
     let mut strips = vec![vec![[0.0, 0.0], [w, 0.0], [w, -h], [0.0, -h], [0.0, 0.0]]];
@@ -186,17 +186,18 @@ fn log_singularity_map(rec: &RecordingStream, t: &Trace) -> rerun::RecordingStre
             .with_radii([0.001])
             .with_labels(tick_labels),
     )?;
-    rec.log_static(
-        "singularity_map/axis_labels",
-        &Points2D::new([[w * 0.5, 0.75], [0.9, -h - 0.25], [w * 0.5, 1.2]])
-            .with_radii([0.001])
-            .with_labels([
-                "worst σ_min(J_s) → (log scale)",
-                "worst κ(J_s) ↑ (log scale)",
-                "white ring: selected (gate) · orange: after refinement",
-            ]),
-    )?;
+    // The axes' names and the markers' meaning are in the view's title: labels keep their
+    // size in pixels, and inside a small view they would cover the map.
     Ok(())
+}
+
+/// The rejecting stage's culprit in words (empty without one).
+fn culprit(c: &physv2a_core::plan::CandidateTrace) -> String {
+    c.failures
+        .first()
+        .and_then(|f| f.detail.as_ref())
+        .map(|d| d.describe())
+        .unwrap_or_default()
 }
 
 pub(crate) fn log_gate(
@@ -218,7 +219,7 @@ pub(crate) fn log_gate(
         .collect();
     // Reasons table.
     let mut md = format!(
-        "# Why each grasp was kept or rejected\n\nScene **{}**, method **{}**, robot **{}** (tip `{}`), τ = {:.3}.\n\n**Funnel** (bar index: stage): {}\n\n**Selected:** {}\n\n| id | confidence | verdict | stage | value | threshold | frame | quantity | score |\n|---:|---:|---|---|---:|---:|---:|---|---:|\n",
+        "# Why each grasp was kept or rejected\n\nScene **{}**, method **{}**, robot **{}** (tip `{}`), τ = {:.3}.\n\n**Funnel** (bar index: stage): {}\n\n**Selected:** {}\n\n| id | confidence | verdict | stage | value | threshold | frame | quantity | culprit | why not | score |\n|---:|---:|---|---|---:|---:|---:|---|---|---|---:|\n",
         t.scene_id,
         t.method.as_str(),
         t.robot.origin,
@@ -233,7 +234,7 @@ pub(crate) fn log_gate(
     for c in &t.candidates {
         match &c.verdict {
             Verdict::Passed => md.push_str(&format!(
-                "| {} | {:.3} | passed | | | | | | {} |\n",
+                "| {} | {:.3} | passed | | | | | | | | {} |\n",
                 c.id,
                 c.confidence,
                 c.score.map_or("-".into(), |s| format!("{s:.4}"))
@@ -245,12 +246,16 @@ pub(crate) fn log_gate(
                 frame,
                 quantity,
             } => md.push_str(&format!(
-                "| {} | {:.3} | rejected | {stage} | {} | {} | {} | {quantity} | |\n",
+                "| {} | {:.3} | rejected | {stage} | {} | {} | {} | {quantity} | {} | {} | |\n",
                 c.id,
                 c.confidence,
                 num(*value),
                 num(*threshold),
-                frame.map_or("-".into(), |f| f.to_string())
+                frame.map_or("-".into(), |f| f.to_string()),
+                culprit(c).replace('|', "/"),
+                c.why_not
+                    .as_ref()
+                    .map_or(String::new(), |w| w.summary.replace('|', "/"))
             )),
         }
     }
@@ -269,11 +274,15 @@ pub(crate) fn log_gate(
             rec.log(
                 "gate/log",
                 &TextLog::new(format!(
-                    "#{} rejected at {stage}: {} vs threshold {} at frame {} ({quantity})",
+                    "#{} rejected at {stage}: {} vs threshold {} at frame {} ({quantity}){}",
                     c.id,
                     num(*value),
                     num(*threshold),
-                    frame.map_or("-".into(), |f| f.to_string())
+                    frame.map_or("-".into(), |f| f.to_string()),
+                    match culprit(c) {
+                        d if d.is_empty() => String::new(),
+                        d => format!(" — {d}"),
+                    }
                 ))
                 .with_level(TextLogLevel::WARN)
                 .with_color(verdict_color(Some(*stage))),
