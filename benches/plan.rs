@@ -45,9 +45,36 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
+/// The panel's classify-only edit (README "Why not"): on the demo in all-stages mode, the
+/// stored measurements classified again under another ε_limit, up to the verdicts, the score,
+/// the selection and the funnel; beside it, the full all-stages run that an edit of any other
+/// key needs.
+fn bench_reclassify(c: &mut Criterion) {
+    let base = Settings {
+        all_stages: true,
+        ..Settings::default()
+    };
+    let (scene, ctx) = shipped::shipped("demo", &base);
+    let measured = ctx.planner(&base).unwrap().run(&scene, Method::M2).unwrap();
+    let edited = Settings {
+        joint_limit_margin: 0.018,
+        ..base.clone()
+    };
+    let planner = ctx.planner(&edited).unwrap();
+    let mut g = c.benchmark_group("classify-only edit (demo, all stages, M2)");
+    g.sample_size(30);
+    g.bench_function("reclassify the stored measurements", |b| {
+        b.iter(|| black_box(planner.reclassify(&scene, &measured).unwrap()));
+    });
+    g.bench_function("full all-stages run", |b| {
+        b.iter(|| black_box(planner.run(&scene, Method::M2).unwrap()));
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = plan_bench;
     config = Criterion::default().warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(3));
-    targets = bench
+    targets = bench, bench_reclassify
 }
 criterion_main!(plan_bench);

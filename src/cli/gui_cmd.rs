@@ -32,6 +32,12 @@ pub(crate) struct GuiArgs {
     /// The annotator's name (annotator mode).
     #[arg(long)]
     annotator: Option<String>,
+    /// Evaluate candidates in the gate's first-failure mode. By default the panel measures
+    /// every stage, so that each rejection shows what would let it pass and an edit of a
+    /// threshold that only classifies re-classifies the stored measurements at once (README
+    /// "Why not"); a session keeps the mode it was saved with.
+    #[arg(long)]
+    first_failure: bool,
 }
 
 pub(crate) fn run(a: &GuiArgs, search: &physv2a_core::robot::collision::MeshSearch) -> Result<()> {
@@ -82,6 +88,14 @@ pub(crate) fn run(a: &GuiArgs, search: &physv2a_core::robot::collision::MeshSear
             (scene, p.display().to_string(), base, settings, method, mask)
         }
     };
+    let mut settings = settings;
+    let from_session = a
+        .input
+        .as_ref()
+        .is_some_and(|p| p.to_string_lossy().ends_with(".session.json"));
+    if !from_session {
+        settings.all_stages = !a.first_failure;
+    }
     let ws = physv2a_panel::workspace(scene, &base, &src, &settings, search)?;
     let port = (a.serve_port != 0).then_some(a.serve_port);
     physv2a_panel::run(ws, settings, method, mask, a.session_name.clone(), port)?;

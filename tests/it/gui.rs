@@ -445,6 +445,14 @@ fn why_not_applies_the_smallest_change_as_an_undoable_edit() {
         .click();
     settle(&mut h);
     let after = h.state().trace.clone().unwrap();
+    // A classify-only edit re-classified the stored measurements: no IK ran.
+    assert!(
+        after
+            .timings_ms
+            .contains_key(&physv2a_core::plan::timing::Timing::Reclassify),
+        "{:?}",
+        after.timings_ms
+    );
     assert!(
         after.candidates[id].verdict.passed(),
         "#{id} with {:?}: {:?}",

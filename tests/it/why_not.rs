@@ -211,3 +211,55 @@ fn reasons_name_their_culprits_in_run_json() {
         );
     }
 }
+
+#[test]
+fn a_classify_only_edit_reclassifies_to_exactly_what_a_full_run_gives() {
+    for name in ["demo", "bowl", "book"] {
+        let path = asset(&format!("scenes/{name}.json"));
+        let scene = Scene::load(Path::new(&path)).unwrap();
+        let base = Settings {
+            all_stages: true,
+            ..Settings::default()
+        };
+        let ctx = physv2a_core::plan::context::PlanContext::load(
+            &scene,
+            Path::new("."),
+            &path,
+            &base,
+            "settings",
+            &Default::default(),
+        )
+        .unwrap();
+        let measured = ctx.planner(&base).unwrap().run(&scene, Method::M2).unwrap();
+        let mut edits = Vec::new();
+        for (k, f) in [(0.0, 0.0), (0.005, 0.5), (0.03, 0.2)] {
+            let mut s = base.clone();
+            s.joint_limit_margin = k;
+            s.continuity_max_step_rad = f + 0.3;
+            s.sigma_min_safe = 0.01 + f * 0.05;
+            s.kappa_safe = 100.0 + 1e4 * f;
+            s.qgmm_threshold = Some(-4.0 - 10.0 * f);
+            s.workspace.reach_margin_m = 0.02 + f * 0.1;
+            s.workspace.base_cylinder_radius_m = 0.05 * (1.0 - f);
+            edits.push(s);
+        }
+        for s in &edits {
+            assert!(physv2a_core::plan::Planner::only_classify_differs(&base, s));
+            let planner = ctx.planner(s).unwrap();
+            let re = planner.reclassify(&scene, &measured).unwrap();
+            let full = planner.run(&scene, Method::M2).unwrap();
+            assert_eq!(
+                serde_json::to_value(re.without_timings()).unwrap(),
+                serde_json::to_value(full.without_timings()).unwrap(),
+                "{name}: reclassified under {:?}",
+                (s.joint_limit_margin, s.sigma_min_safe, s.kappa_safe)
+            );
+        }
+        // A key that changes what is computed is not a classify-only edit.
+        let mut ik = base.clone();
+        ik.ik.endpoint_pos_m = 0.03;
+        assert!(!physv2a_core::plan::Planner::only_classify_differs(
+            &base, &ik
+        ));
+    }
+}

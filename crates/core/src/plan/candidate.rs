@@ -101,6 +101,9 @@ pub struct StageDetail {
     /// Lowest TCP height (workspace, m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub height_m: Option<f64>,
+    /// The frames of the lowest, the farthest and the nearest-the-axis TCP (workspace).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frames: Option<[usize; 3]>,
     /// First party (collision).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub a: Option<String>,
@@ -230,7 +233,7 @@ pub struct WhyNot {
     /// Keys among `changes` that change what is computed: a re-run decides.
     pub needs_rerun: Vec<String>,
     /// Stages no threshold can pass.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[serde(default)]
     pub blocked: Vec<Blocked>,
     /// One line: `passes everything at joint_limit_margin ≤ 0.0194`, `needs changes to 3
     /// thresholds`, ...

@@ -206,7 +206,10 @@ impl Pipeline {
 
     /// Runs `method` with `settings` and `mask`. When the previous run had the same settings
     /// and method, its gate trace is reused and only what follows the gate runs again (the
-    /// S-Mask, the refinement, the metrics): the result is the same trace as a full run.
+    /// S-Mask, the refinement, the metrics); when it measured every stage and the settings
+    /// differ in classify-only keys alone, its measurements are classified again without any
+    /// IK ([`super::Planner::reclassify`]). Either way the result is the same trace as a full
+    /// run.
     pub fn run(
         &self,
         settings: &Settings,
@@ -220,12 +223,29 @@ impl Pipeline {
                 .lock()
                 .unwrap_or_else(std::sync::PoisonError::into_inner);
             match &*g {
-                Some((s, m, t)) if s == settings && *m == method => Some(t.clone()),
+                Some((s, m, t)) if s == settings && *m == method => Some((t.clone(), false)),
+                Some((s, m, t))
+                    if *m == method
+                        && s.all_stages
+                        && settings.all_stages
+                        && super::Planner::only_classify_differs(s, settings) =>
+                {
+                    Some((t.clone(), true))
+                }
                 _ => None,
             }
         };
         let gate = match cached {
-            Some(t) => t,
+            Some((t, false)) => t,
+            Some((measured, true)) => {
+                let t = planner.reclassify(&self.scene, &measured)?;
+                *self
+                    .gate
+                    .lock()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner) =
+                    Some((settings.clone(), method, t.clone()));
+                t
+            }
             None => {
                 let t = planner.run(&self.scene, method)?;
                 *self

@@ -136,36 +136,41 @@ fn fail(
     stage_result(stage, false, value, threshold, frame, quantity)
 }
 
-/// Workspace stage over the TCP trajectory: every waypoint above the table, within the
-/// sampled reach plus `workspace.reach_margin_m` of the shoulder, and outside the base
-/// cylinder. Each check's extreme over all waypoints is the value (the lowest TCP, the farthest
-/// from the shoulder, the nearest the base axis), in that order of precedence.
-pub fn workspace_stage(ctx: &GateContext<'_>, tcp: &[Pose]) -> StageResult {
-    let ws = &ctx.settings.workspace;
-    let max = ctx.shell.max_reach + ws.reach_margin_m;
-    let (mut low, mut far, mut near) = (
-        (f64::INFINITY, 0),
-        (f64::NEG_INFINITY, 0),
-        (f64::INFINITY, 0),
-    );
-    for (t, p) in tcp.iter().enumerate() {
-        if p.pos.z < low.0 {
-            low = (p.pos.z, t);
-        }
-        let d = (p.pos - ctx.shell.shoulder).norm();
-        if d > far.0 {
-            far = (d, t);
-        }
-        let r = p.pos.x.hypot(p.pos.y);
-        if r < near.0 {
-            near = (r, t);
-        }
+/// A stage whose extreme must be at least its threshold (QGMM log-likelihood, joint-limit
+/// margin): one comparison, shared by the gate and [`reclassify`].
+fn at_least(stage: StageId, v: f64, th: f64, frame: Option<usize>, q: &str) -> StageResult {
+    if v < th {
+        fail(stage, v, th, frame, q)
+    } else {
+        pass(stage, v, th, frame, q)
     }
-    let mut r = if low.0 < ctx.table_z {
+}
+
+/// A stage whose extreme must be at most its threshold (joint step, joint speed).
+fn at_most(stage: StageId, v: f64, th: f64, frame: Option<usize>, q: &str) -> StageResult {
+    if v > th {
+        fail(stage, v, th, frame, q)
+    } else {
+        pass(stage, v, th, frame, q)
+    }
+}
+
+/// The workspace verdict from its three extremes (value, frame): the lowest TCP, the farthest
+/// from the shoulder, the nearest the base axis.
+fn classify_workspace(
+    low: (f64, usize),
+    far: (f64, usize),
+    near: (f64, usize),
+    max_reach: f64,
+    table_z: f64,
+    ws: &super::settings::WorkspaceSettings,
+) -> StageResult {
+    let max = max_reach + ws.reach_margin_m;
+    if low.0 < table_z {
         fail(
             StageId::Workspace,
             low.0,
-            ctx.table_z,
+            table_z,
             Some(low.1),
             "TCP height z (m) >= table",
         )
@@ -193,7 +198,66 @@ pub fn workspace_stage(ctx: &GateContext<'_>, tcp: &[Pose]) -> StageResult {
             Some(far.1),
             "distance from shoulder (m) <= max reach + margin",
         )
-    };
+    }
+}
+
+/// The singularity verdict from the per-waypoint σ_min and κ: the worst σ_min first (the
+/// paper's primary test), then the worst κ.
+fn classify_singularity(sig: &[f64], kap: &[f64], s: &Settings) -> StageResult {
+    let (smt, smv) = argmin(sig);
+    let (kmt, kmv) = argmax(kap);
+    if smv < s.sigma_min_safe {
+        fail(
+            StageId::Singularity,
+            smv,
+            s.sigma_min_safe,
+            Some(smt),
+            "sigma_min(J_s) >= sigma_safe",
+        )
+    } else if kmv > s.kappa_safe {
+        fail(
+            StageId::Singularity,
+            kmv,
+            s.kappa_safe,
+            Some(kmt),
+            "kappa(J_s) <= kappa_safe",
+        )
+    } else {
+        pass(
+            StageId::Singularity,
+            smv,
+            s.sigma_min_safe,
+            Some(smt),
+            "sigma_min(J_s) >= sigma_safe",
+        )
+    }
+}
+
+/// Workspace stage over the TCP trajectory: every waypoint above the table, within the
+/// sampled reach plus `workspace.reach_margin_m` of the shoulder, and outside the base
+/// cylinder. Each check's extreme over all waypoints is the value (the lowest TCP, the farthest
+/// from the shoulder, the nearest the base axis), in that order of precedence.
+pub fn workspace_stage(ctx: &GateContext<'_>, tcp: &[Pose]) -> StageResult {
+    let ws = &ctx.settings.workspace;
+    let (mut low, mut far, mut near) = (
+        (f64::INFINITY, 0),
+        (f64::NEG_INFINITY, 0),
+        (f64::INFINITY, 0),
+    );
+    for (t, p) in tcp.iter().enumerate() {
+        if p.pos.z < low.0 {
+            low = (p.pos.z, t);
+        }
+        let d = (p.pos - ctx.shell.shoulder).norm();
+        if d > far.0 {
+            far = (d, t);
+        }
+        let r = p.pos.x.hypot(p.pos.y);
+        if r < near.0 {
+            near = (r, t);
+        }
+    }
+    let mut r = classify_workspace(low, far, near, ctx.shell.max_reach, ctx.table_z, ws);
     let at = r.frame.unwrap_or(0).min(tcp.len().saturating_sub(1));
     r.detail = Some(StageDetail {
         pose: tcp.get(at).map(pose_row),
@@ -201,6 +265,7 @@ pub fn workspace_stage(ctx: &GateContext<'_>, tcp: &[Pose]) -> StageResult {
         max_reach_m: Some(ctx.shell.max_reach),
         axis_distance_m: Some(near.0),
         height_m: Some(low.0),
+        frames: Some([low.1, far.1, near.1]),
         ..StageDetail::default()
     });
     r
@@ -215,11 +280,7 @@ pub fn qgmm_stage(ctx: &GateContext<'_>, tcp: &[Pose]) -> (StageResult, Vec<f64>
             |a, (t, v)| if v < a.1 { (t, v) } else { a },
         );
     let q = "QGMM log-likelihood >= tau";
-    let mut r = if worst < ctx.tau {
-        fail(StageId::Qgmm, worst, ctx.tau, Some(worst_t), q)
-    } else {
-        pass(StageId::Qgmm, worst, ctx.tau, Some(worst_t), q)
-    };
+    let mut r = at_least(StageId::Qgmm, worst, ctx.tau, Some(worst_t), q);
     r.detail = Some(StageDetail {
         pose: tcp.get(worst_t).map(pose_row),
         ..StageDetail::default()
@@ -588,11 +649,7 @@ fn stage_joint_limit(c: &mut CandidateState<'_>, _: &mut Data) -> Option<StageRe
     let m = &c.trace.limit_margin;
     let (mt, mv) = argmin(m);
     let q = "normalised joint-limit margin >= epsilon_limit";
-    Some(if mv < eps_limit {
-        fail(StageId::JointLimit, mv, eps_limit, Some(mt), q)
-    } else {
-        pass(StageId::JointLimit, mv, eps_limit, Some(mt), q)
-    })
+    Some(at_least(StageId::JointLimit, mv, eps_limit, Some(mt), q))
 }
 
 fn stage_continuity(c: &mut CandidateState<'_>, _: &mut Data) -> Option<StageResult> {
@@ -603,47 +660,18 @@ fn stage_continuity(c: &mut CandidateState<'_>, _: &mut Data) -> Option<StageRes
     let steps = c.steps.as_deref().unwrap_or_default();
     let (st, sv) = argmax(steps);
     let q = "joint step norm (rad) <= epsilon_dq";
-    Some(if sv > max {
-        fail(StageId::Continuity, sv, max, Some(st + 1), q)
-    } else {
-        pass(StageId::Continuity, sv, max, Some(st + 1), q)
-    })
+    Some(at_most(StageId::Continuity, sv, max, Some(st + 1), q))
 }
 
 fn stage_singularity(c: &mut CandidateState<'_>, data: &mut Data) -> Option<StageResult> {
     if !c.ensure_conditioning(data) {
         return None;
     }
-    let s = c.ctx.settings;
-    let (sig, kap) = (&c.trace.sigma_min, &c.trace.kappa);
-    let (smt, smv) = argmin(sig);
-    let (kmt, kmv) = argmax(kap);
-    // The worst σ_min first (it is the paper's primary test), then the worst κ.
-    Some(if smv < s.sigma_min_safe {
-        fail(
-            StageId::Singularity,
-            smv,
-            s.sigma_min_safe,
-            Some(smt),
-            "sigma_min(J_s) >= sigma_safe",
-        )
-    } else if kmv > s.kappa_safe {
-        fail(
-            StageId::Singularity,
-            kmv,
-            s.kappa_safe,
-            Some(kmt),
-            "kappa(J_s) <= kappa_safe",
-        )
-    } else {
-        pass(
-            StageId::Singularity,
-            smv,
-            s.sigma_min_safe,
-            Some(smt),
-            "sigma_min(J_s) >= sigma_safe",
-        )
-    })
+    Some(classify_singularity(
+        &c.trace.sigma_min,
+        &c.trace.kappa,
+        c.ctx.settings,
+    ))
 }
 
 /// Self, table and held-object clearance on every waypoint ([`super::collision`]).
@@ -700,11 +728,7 @@ fn stage_joint_speed(c: &mut CandidateState<'_>, _: &mut Data) -> Option<StageRe
     let limit = c.ctx.settings.joint_speed_fraction;
     let peak = c.trace.features.peak_speed_ratio.unwrap_or(0.0);
     let q = "peak joint speed / URDF velocity limit <= fraction";
-    Some(if peak > limit {
-        fail(StageId::JointSpeed, peak, limit, None, q)
-    } else {
-        pass(StageId::JointSpeed, peak, limit, None, q)
-    })
+    Some(at_most(StageId::JointSpeed, peak, limit, None, q))
 }
 
 /// `r` with its culprit ([`StageDetail`]) at its frame, where the stage left none.
@@ -713,6 +737,108 @@ fn with_detail(st: &CandidateState<'_>, mut r: StageResult, data: &mut Data) -> 
         r.detail = detail(st, &r, data);
     }
     r
+}
+
+/// σ_min's direction at `q`, and the kind of singularity for an arm with a spherical wrist.
+fn singularity_detail(ctx: &GateContext<'_>, data: &mut Data, q: &[f64]) -> StageDetail {
+    use crate::robot::culprit;
+    let model = ctx.model;
+    let mut d = StageDetail {
+        direction: Some(culprit::singular_direction(
+            model,
+            data,
+            q,
+            ctx.settings.l0_m,
+        )),
+        ..StageDetail::default()
+    };
+    if let Some(w) = ctx.wrist
+        && let Some(k) = w.kinds(model, data, q)
+    {
+        d.kind = Some(k.nearest().0.into());
+        (d.wrist, d.elbow, d.shoulder) = (Some(k.wrist), Some(k.elbow), Some(k.shoulder));
+    }
+    d
+}
+
+/// A candidate measured in every stage (all-stages mode) classified again under `ctx`'s
+/// settings, which differ from the measuring run's in classify-only keys alone
+/// ([`super::why_not`]'s list): each stage's stored extreme against its new threshold, by the
+/// gate's own comparisons. No IK runs; only a singularity verdict that moves from σ_min to κ
+/// (or back) computes its new frame's direction.
+pub fn reclassify(ctx: &GateContext<'_>, data: &mut Data, c: &CandidateTrace) -> CandidateTrace {
+    let s = ctx.settings;
+    let mut out = c.clone();
+    out.stages.clear();
+    out.failures.clear();
+    out.verdict = Verdict::Passed;
+    out.score = None;
+    out.score_terms = None;
+    for r in &c.stages {
+        let mut n = match r.stage {
+            StageId::Workspace => match r.detail.as_ref().and_then(|d| {
+                let f = d.frames?;
+                Some((d.height_m?, d.reach_m?, d.axis_distance_m?, f))
+            }) {
+                Some((h, reach, axis, f)) => classify_workspace(
+                    (h, f[0]),
+                    (reach, f[1]),
+                    (axis, f[2]),
+                    ctx.shell.max_reach,
+                    ctx.table_z,
+                    &s.workspace,
+                ),
+                None => r.clone(),
+            },
+            StageId::Qgmm => at_least(r.stage, r.value, ctx.tau, r.frame, &r.quantity),
+            StageId::JointLimit => {
+                at_least(r.stage, r.value, s.joint_limit_margin, r.frame, &r.quantity)
+            }
+            StageId::Continuity => at_most(
+                r.stage,
+                r.value,
+                s.continuity_max_step_rad,
+                r.frame,
+                &r.quantity,
+            ),
+            StageId::JointSpeed => at_most(
+                r.stage,
+                r.value,
+                s.joint_speed_fraction,
+                r.frame,
+                &r.quantity,
+            ),
+            StageId::Singularity => classify_singularity(&c.sigma_min, &c.kappa, s),
+            // Their thresholds change what is computed: never edited here.
+            StageId::StartIk | StageId::EndIk | StageId::FullIk | StageId::Collision => r.clone(),
+        };
+        n.detail = match r.stage {
+            StageId::Singularity if n.frame != r.frame => c
+                .joints
+                .as_ref()
+                .and_then(|j| j.get(n.frame?))
+                .map(|q| singularity_detail(ctx, data, q)),
+            StageId::Workspace => r.detail.clone().map(|mut d| {
+                d.pose = n.frame.and_then(|f| c.tcp.get(f).copied());
+                d
+            }),
+            _ => r.detail.clone(),
+        };
+        if !n.passed {
+            if out.verdict.passed() {
+                out.verdict = Verdict::Rejected {
+                    stage: n.stage,
+                    value: n.value,
+                    threshold: n.threshold,
+                    frame: n.frame,
+                    quantity: n.quantity.clone(),
+                };
+            }
+            out.failures.push(n.clone());
+        }
+        out.stages.push(n);
+    }
+    out
 }
 
 /// The culprit of a joint-space, IK or collision stage's result at its frame.
@@ -763,21 +889,7 @@ fn detail(st: &CandidateState<'_>, r: &StageResult, data: &mut Data) -> Option<S
                 ..StageDetail::default()
             })
         }
-        StageId::Singularity => {
-            let q = st.joints()?.get(t)?;
-            let l0 = st.ctx.settings.l0_m;
-            let mut d = StageDetail {
-                direction: Some(culprit::singular_direction(model, data, q, l0)),
-                ..StageDetail::default()
-            };
-            if let Some(w) = st.ctx.wrist
-                && let Some(k) = w.kinds(model, data, q)
-            {
-                d.kind = Some(k.nearest().0.into());
-                (d.wrist, d.elbow, d.shoulder) = (Some(k.wrist), Some(k.elbow), Some(k.shoulder));
-            }
-            Some(d)
-        }
+        StageId::Singularity => Some(singularity_detail(st.ctx, data, st.joints()?.get(t)?)),
         StageId::Collision => {
             let w = st.trace.collision.as_ref()?.worst.as_ref()?;
             Some(StageDetail {

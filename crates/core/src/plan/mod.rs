@@ -204,6 +204,61 @@ impl Planner<'_> {
             }
             cands.push(c);
         }
+        self.assemble(scene, method, &ctx, cands, timings, start)
+    }
+
+    /// A trace measured in every stage (`--all-stages`: `gate`) classified again under this
+    /// planner's settings, which must differ from `gate.settings` in classify-only keys alone
+    /// (README "Why not"): the stored measurements against the new thresholds, then the
+    /// survivors, the score, the selection and the funnel as [`Self::run`] makes them. No IK
+    /// runs; the result equals [`Self::run`]'s with the new settings (tested).
+    pub fn reclassify(&self, scene: &Scene, gate: &Trace) -> Result<Trace> {
+        let start = Instant::now();
+        let mut ctx = self.context(scene, gate)?;
+        ctx.tau = self.settings.qgmm_threshold.unwrap_or(self.model_threshold);
+        let mut data = Data::new(self.model);
+        let cands = gate
+            .candidates
+            .iter()
+            .map(|c| gate::reclassify(&ctx, &mut data, c))
+            .collect();
+        let mut t = self.assemble(scene, gate.method, &ctx, cands, Timings::new(), start)?;
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        t.timings_ms.insert(Timing::Reclassify, ms);
+        Ok(t)
+    }
+
+    /// Whether `b` differs from `a` only in the keys that classify (so a trace measured in
+    /// every stage under `a` re-classifies exactly under `b`).
+    pub fn only_classify_differs(a: &Settings, b: &Settings) -> bool {
+        let mut x = a.clone();
+        x.sigma_min_safe = b.sigma_min_safe;
+        x.kappa_safe = b.kappa_safe;
+        x.joint_limit_margin = b.joint_limit_margin;
+        x.continuity_max_step_rad = b.continuity_max_step_rad;
+        x.qgmm_threshold = b.qgmm_threshold;
+        x.workspace.reach_margin_m = b.workspace.reach_margin_m;
+        x.workspace.base_cylinder_radius_m = b.workspace.base_cylinder_radius_m;
+        x.joint_speed_fraction = b.joint_speed_fraction;
+        x == *b
+    }
+
+    /// The trace from the gate's candidate traces: survivors, score (Eq. 20), selection,
+    /// funnels, diagnosis and warnings.
+    fn assemble(
+        &self,
+        scene: &Scene,
+        method: Method,
+        ctx: &GateContext<'_>,
+        mut cands: Vec<CandidateTrace>,
+        mut timings: Timings,
+        start: Instant,
+    ) -> Result<Trace> {
+        let s = self.settings;
+        let model = self.model;
+        let shell = self.shell;
+        let table_z = ctx.table_z;
+        let tau = ctx.tau;
         let stages: Vec<StageId> = gate::stage_order(s).iter().map(|(id, _)| *id).collect();
         for c in &mut cands {
             c.why_not = why_not::why_not(c, s, table_z, &stages);
@@ -228,7 +283,7 @@ impl Planner<'_> {
         {
             let mut data = Data::new(model);
             let mut clock = StageClock::default();
-            cands[i] = gate::evaluate(&ctx, &mut data, i, &scene.grasps[i], true, &mut clock);
+            cands[i] = gate::evaluate(ctx, &mut data, i, &scene.grasps[i], true, &mut clock);
         }
         let funnel = funnel(&cands, &stages);
         let at = |st: StageId| {
@@ -255,7 +310,7 @@ impl Planner<'_> {
             .map(|js| ellipsoids(model, js))
             .unwrap_or_default();
         let t_diag = Instant::now();
-        let diagnosis = diagnosis::diagnose(&ctx, scene, &cands);
+        let diagnosis = diagnosis::diagnose(ctx, scene, &cands);
         timings.insert(Timing::Diagnosis, t_diag.elapsed().as_secs_f64() * 1e3);
         let mut warnings = scene.warnings.clone();
         warnings.extend(model.warnings.iter().cloned());

@@ -23,6 +23,8 @@ pub enum Timing {
     Refinement,
     /// The trajectory metrics of the selection (the other methods).
     Metrics,
+    /// Re-classifying a stored all-stages trace after a classify-only edit (no IK).
+    Reclassify,
 }
 
 /// Milliseconds per timing key.
@@ -30,13 +32,14 @@ pub type Timings = BTreeMap<Timing, f64>;
 
 impl Timing {
     /// Every key that is not a stage.
-    pub const STEPS: [Self; 6] = [
+    pub const STEPS: [Self; 7] = [
         Self::Fuse,
         Self::Score,
         Self::Diagnosis,
         Self::Total,
         Self::Refinement,
         Self::Metrics,
+        Self::Reclassify,
     ];
 
     /// The key as written in traces and sessions.
@@ -49,6 +52,7 @@ impl Timing {
             Self::Total => "total",
             Self::Refinement => "refinement",
             Self::Metrics => "metrics",
+            Self::Reclassify => "reclassify",
         }
     }
 
@@ -91,7 +95,7 @@ impl<'de> serde::Deserialize<'de> for Timing {
         let s = String::deserialize(d)?;
         Self::parse(&s).ok_or_else(|| {
             serde::de::Error::custom(format!(
-                "unknown timing \"{s}\" (a stage id, or fuse, score, diagnosis, total, refinement, metrics)"
+                "unknown timing \"{s}\" (a stage id, or fuse, score, diagnosis, total, refinement, metrics, reclassify)"
             ))
         })
     }
