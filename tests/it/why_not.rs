@@ -91,9 +91,9 @@ fn every_passes_true_passes_when_its_changes_are_written_into_settings() {
     }
 }
 
-#[test]
-fn classify_only_thresholds_do_not_move_any_measurement() {
-    let path = asset("scenes/demo.json");
+/// A shipped scene, all-stages settings and its planning context.
+fn all_stages(name: &str) -> (Scene, Settings, physv2a_core::plan::context::PlanContext) {
+    let path = asset(&format!("scenes/{name}.json"));
     let scene = Scene::load(Path::new(&path)).unwrap();
     let base = Settings {
         all_stages: true,
@@ -108,6 +108,12 @@ fn classify_only_thresholds_do_not_move_any_measurement() {
         &Default::default(),
     )
     .unwrap();
+    (scene, base, ctx)
+}
+
+#[test]
+fn classify_only_thresholds_do_not_move_any_measurement() {
+    let (scene, base, ctx) = all_stages("demo");
     let a = ctx.run(&scene, &base, Method::M2, None).unwrap();
     let mut edited = base.clone();
     edited.joint_limit_margin = 0.0;
@@ -215,21 +221,7 @@ fn reasons_name_their_culprits_in_run_json() {
 #[test]
 fn a_classify_only_edit_reclassifies_to_exactly_what_a_full_run_gives() {
     for name in ["demo", "bowl", "book"] {
-        let path = asset(&format!("scenes/{name}.json"));
-        let scene = Scene::load(Path::new(&path)).unwrap();
-        let base = Settings {
-            all_stages: true,
-            ..Settings::default()
-        };
-        let ctx = physv2a_core::plan::context::PlanContext::load(
-            &scene,
-            Path::new("."),
-            &path,
-            &base,
-            "settings",
-            &Default::default(),
-        )
-        .unwrap();
+        let (scene, base, ctx) = all_stages(name);
         let measured = ctx.planner(&base).unwrap().run(&scene, Method::M2).unwrap();
         let mut edits = Vec::new();
         for (k, f) in [(0.0, 0.0), (0.005, 0.5), (0.03, 0.2)] {

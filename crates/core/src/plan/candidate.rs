@@ -334,6 +334,23 @@ pub struct CandidateTrace {
 }
 
 impl CandidateTrace {
+    /// Appends a stage's result: a failure joins `failures`, and the first one is the verdict.
+    pub fn record(&mut self, r: StageResult) {
+        if !r.passed {
+            if self.verdict.passed() {
+                self.verdict = Verdict::Rejected {
+                    stage: r.stage,
+                    value: r.value,
+                    threshold: r.threshold,
+                    frame: r.frame,
+                    quantity: r.quantity.clone(),
+                };
+            }
+            self.failures.push(r.clone());
+        }
+        self.stages.push(r);
+    }
+
     /// A candidate before any stage ran.
     pub fn new(id: usize, confidence: f64, source_id: Option<String>, tcp: Vec<[f64; 7]>) -> Self {
         Self {

@@ -824,19 +824,7 @@ pub fn reclassify(ctx: &GateContext<'_>, data: &mut Data, c: &CandidateTrace) ->
             }),
             _ => r.detail.clone(),
         };
-        if !n.passed {
-            if out.verdict.passed() {
-                out.verdict = Verdict::Rejected {
-                    stage: n.stage,
-                    value: n.value,
-                    threshold: n.threshold,
-                    frame: n.frame,
-                    quantity: n.quantity.clone(),
-                };
-            }
-            out.failures.push(n.clone());
-        }
-        out.stages.push(n);
+        out.record(n);
     }
     out
 }
@@ -949,21 +937,8 @@ pub fn evaluate(
         }) else {
             break;
         };
-        let c = &mut st.trace;
         let ok = r.passed;
-        if !ok {
-            if c.verdict.passed() {
-                c.verdict = Verdict::Rejected {
-                    stage: r.stage,
-                    value: r.value,
-                    threshold: r.threshold,
-                    frame: r.frame,
-                    quantity: r.quantity.clone(),
-                };
-            }
-            c.failures.push(r.clone());
-        }
-        c.stages.push(r);
+        st.trace.record(r);
         if !ok && !all_stages {
             break;
         }

@@ -320,6 +320,15 @@ impl PanelApp {
             } else {
                 self.selected = ids.first().copied();
             }
+            // As a click does: the plot of the quantity that rejected it.
+            if let Some(p) = self
+                .trace
+                .as_ref()
+                .and_then(|t| t.candidates.get(self.selected?))
+                .and_then(failing_plot)
+            {
+                self.plot = p;
+            }
         }
     }
 

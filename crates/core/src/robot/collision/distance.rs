@@ -136,6 +136,19 @@ pub(crate) fn separation(a: &Core, ra: f64, pa: &Pose, b: &Core, rb: f64, pb: &P
     }
 }
 
+/// The height above the plane `z = table_z` of the lowest of `points` (base frame), rounded by
+/// `r`.
+fn lowest(points: impl Iterator<Item = PVec>, r: f64, table_z: f64) -> Separation {
+    let low = points
+        .min_by(|a, b| a.z.total_cmp(&b.z))
+        .unwrap_or(PVec::ZERO);
+    Separation {
+        distance: low.z - r - table_z,
+        point_a: arr(PVec::new(low.x, low.y, low.z - r)),
+        point_b: [low.x, low.y, table_z],
+    }
+}
+
 /// Signed height of the lowest point of a placed body above the plane `z = table_z`, with that
 /// point and its projection on the plane.
 pub(crate) fn above_table(core: &Core, r: f64, p: &Pose, table_z: f64) -> Separation {
@@ -156,41 +169,28 @@ pub(crate) fn above_table(core: &Core, r: f64, p: &Pose, table_z: f64) -> Separa
                     // The lowest vertex (a mesh is no support map; obstacles are never checked
                     // against the table, robot bodies are never meshes of this kind).
                     let q = to_parry(p);
-                    let low = m
-                        .vertices()
-                        .iter()
-                        .map(|v| q.transform_point(*v))
-                        .min_by(|a, b| a.z.total_cmp(&b.z))
-                        .unwrap_or(PVec::ZERO);
-                    return Separation {
-                        distance: low.z - r - table_z,
-                        point_a: arr(PVec::new(low.x, low.y, low.z - r)),
-                        point_b: [low.x, low.y, table_z],
-                    };
+                    return lowest(
+                        m.vertices().iter().map(|v| q.transform_point(*v)),
+                        r,
+                        table_z,
+                    );
                 }
                 Core::Compound(c) => {
                     // The lowest corner of the bounding box (obstacles are never checked
                     // against the table): a lower bound.
                     let b = c.local_aabb();
                     let q = to_parry(p);
-                    let low = (0..8)
-                        .map(|k| {
-                            let pick = |bit: usize, lo: f64, hi: f64| {
-                                if k >> bit & 1 == 1 { hi } else { lo }
-                            };
-                            q.transform_point(PVec::new(
-                                pick(0, b.mins.x, b.maxs.x),
-                                pick(1, b.mins.y, b.maxs.y),
-                                pick(2, b.mins.z, b.maxs.z),
-                            ))
-                        })
-                        .min_by(|a, b| a.z.total_cmp(&b.z))
-                        .unwrap_or(PVec::ZERO);
-                    return Separation {
-                        distance: low.z - r - table_z,
-                        point_a: arr(PVec::new(low.x, low.y, low.z - r)),
-                        point_b: [low.x, low.y, table_z],
+                    let pick = |k: usize, bit: usize, lo: f64, hi: f64| {
+                        if k >> bit & 1 == 1 { hi } else { lo }
                     };
+                    let corners = (0..8).map(|k| {
+                        q.transform_point(PVec::new(
+                            pick(k, 0, b.mins.x, b.maxs.x),
+                            pick(k, 1, b.mins.y, b.maxs.y),
+                            pick(k, 2, b.mins.z, b.maxs.z),
+                        ))
+                    });
+                    return lowest(corners, r, table_z);
                 }
                 Core::Point | Core::Segment { .. } => unreachable!("handled above"),
             };
