@@ -103,6 +103,26 @@ fn bench_robot(c: &mut Criterion, name: &str) {
             black_box(data.jacobian_column(0)[0]);
         });
     });
+    // Inverse dynamics (RNEA, FK included) at random (q, dq, ddq).
+    let dq: Vec<f64> = flat.iter().map(|v| 0.5 * v.sin()).collect();
+    let ddq: Vec<f64> = flat.iter().map(|v| 2.0 * v.cos()).collect();
+    let mut tau = vec![0.0; n];
+    g.bench_function("rnea (incl. fk)", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            let r = i * n..i * n + n;
+            robot::dynamics::rnea(
+                &model,
+                &mut data,
+                black_box(&flat[r.clone()]),
+                &dq[r.clone()],
+                &ddq[r],
+                None,
+                &mut tau,
+            );
+            black_box(tau[0]);
+        });
+    });
     // σ_min / κ of the scaled Jacobian (the singularity stage's per-waypoint cost) and the
     // eigenvalue call inside it, ours against nalgebra's on the same Gram matrices.
     g.bench_function("conditioning (incl. jacobian)", |b| {

@@ -29,6 +29,27 @@ pub(crate) enum RobotCmd {
         #[arg(long)]
         json: bool,
     },
+    /// Inverse dynamics (RNEA): the joint torques that produce `ddq` at `(q, dq)` under
+    /// gravity (−9.81 m/s² along the base's z), with an optional point-mass payload at the TCP.
+    Torque {
+        #[command(flatten)]
+        robot: RobotArg,
+        /// Joint values q1,..,qn (rad / m).
+        #[arg(long, allow_hyphen_values = true)]
+        q: String,
+        /// Joint velocities (rad/s, m/s); default 0.
+        #[arg(long, allow_hyphen_values = true)]
+        dq: Option<String>,
+        /// Joint accelerations (rad/s², m/s²); default 0.
+        #[arg(long, allow_hyphen_values = true)]
+        ddq: Option<String>,
+        /// A point mass held at the TCP (kg, in [0, 1000]).
+        #[arg(long, value_name = "M", allow_hyphen_values = true)]
+        payload_kg: Option<f64>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Geometric Jacobian (6 × n, base axes, translational rows first).
     Jacobian {
         #[command(flatten)]
@@ -173,6 +194,58 @@ pub(crate) fn run(cmd: RobotCmd, search: &MeshSearch) -> Result<()> {
                 None => Vec::new(),
             };
             collide(&model, &geometry, &q, table_z, obstacles, json)
+        }
+        RobotCmd::Torque {
+            robot: r,
+            q,
+            dq,
+            ddq,
+            payload_kg,
+            json,
+        } => {
+            let model = r.model()?;
+            let n = model.dof();
+            let q = q_arg(&model, &q)?;
+            let per = format!("one per joint: {}", model.joint_names().join(", "));
+            let dq = match dq {
+                Some(s) => parse_n("--dq", &s, n, &per)?,
+                None => vec![0.0; n],
+            };
+            let ddq = match ddq {
+                Some(s) => parse_n("--ddq", &s, n, &per)?,
+                None => vec![0.0; n],
+            };
+            let payload = match payload_kg {
+                Some(m) if !(m.is_finite() && (0.0..=1000.0).contains(&m)) => {
+                    return Err(super::common::bad(format!(
+                        "--payload-kg: {m} is not a mass in [0, 1000] kg"
+                    )));
+                }
+                Some(m) => Some(robot::dynamics::Payload {
+                    mass: m,
+                    ..Default::default()
+                }),
+                None => None,
+            };
+            let mut data = Data::new(&model);
+            let mut tau = vec![0.0; n];
+            robot::dynamics::rnea(&model, &mut data, &q, &dq, &ddq, payload.as_ref(), &mut tau);
+            if json {
+                print_json(&json!({
+                    "joint_names": model.joint_names(),
+                    "q": q,
+                    "dq": dq,
+                    "ddq": ddq,
+                    "payload_kg": payload_kg.unwrap_or(0.0),
+                    "gravity": [0.0, 0.0, -robot::dynamics::GRAVITY],
+                    "tau": tau,
+                }))
+            } else {
+                for (name, t) in model.joint_names().iter().zip(&tau) {
+                    println!("{name:<16} {t:>12.6} N·m");
+                }
+                Ok(())
+            }
         }
         RobotCmd::Fk { robot: r, q, json } => {
             let model = r.model()?;

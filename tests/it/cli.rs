@@ -836,3 +836,55 @@ fn scene_add_obstacle_imports_a_moveit_scene_file() {
     assert!(err.contains("cell.scene") && err.contains("line"), "{err}");
     assert!(!bad.exists());
 }
+
+#[test]
+fn torque_json_contract_and_bad_input() {
+    // At rest: the torques that hold the arm against gravity (scripts/dynamics_check.py checks
+    // the values against Pinocchio).
+    let q = "0.3,0.7,-0.4,1.2,0.5,-0.6,0.2";
+    let v = json(&["robot", "torque", "rm75", "--q", q, "--json"]);
+    let tau: Vec<f64> = serde_json::from_value(v["tau"].clone()).unwrap();
+    assert_eq!(tau.len(), 7);
+    assert_eq!(v["joint_names"].as_array().unwrap().len(), 7);
+    assert_eq!(v["gravity"], serde_json::json!([0.0, 0.0, -9.81]));
+    // A payload adds load on the pitch joints, none on joint 1 (its axis is vertical).
+    let w = json(&[
+        "robot",
+        "torque",
+        "rm75",
+        "--q",
+        q,
+        "--payload-kg",
+        "2",
+        "--json",
+    ]);
+    let tau2: Vec<f64> = serde_json::from_value(w["tau"].clone()).unwrap();
+    assert!((tau2[0] - tau[0]).abs() < 1e-9);
+    assert!((tau2[1] - tau[1]).abs() > 1.0, "{tau:?} {tau2:?}");
+    // Velocities and accelerations change the answer.
+    let a = json(&[
+        "robot",
+        "torque",
+        "rm75",
+        "--q",
+        q,
+        "--dq",
+        "1,0,0,0,0,0,0",
+        "--ddq",
+        "2,0,0,0,0,0,0",
+        "--json",
+    ]);
+    let tau3: Vec<f64> = serde_json::from_value(a["tau"].clone()).unwrap();
+    assert!(tau3[0] > 0.1, "{tau3:?}");
+    for (args, names) in [
+        (vec!["--dq", "1,2"], "--dq"),
+        (vec!["--payload-kg", "-1"], "--payload-kg"),
+        (vec!["--ddq", "1,2,3,4,5,6,nan"], "--ddq"),
+    ] {
+        let mut all = vec!["robot", "torque", "rm75", "--q", q];
+        all.extend(args);
+        let (code, _, err) = run(&all);
+        assert_eq!(code, 2, "{all:?}: {err}");
+        assert!(err.contains(names), "{err}");
+    }
+}

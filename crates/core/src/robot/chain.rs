@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use crate::math::Pose;
+use crate::math::{Mat3, Pose, Vec3};
 
 /// A link whose frame the model can compute (for drawing): every link of the URDF tree, placed
 /// relative to the last chain joint before it; off-chain movable joints are held at zero.
@@ -46,6 +46,71 @@ impl Default for Inertial {
             origin: Pose::IDENTITY,
             mass: 0.0,
             inertia: [0.0; 6],
+        }
+    }
+}
+
+/// A rigid body's mass properties in a joint's internal frame: the mass, the centre of mass and
+/// the rotational inertia about the centre of mass (kg m²).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyInertia {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of mass (m).
+    pub com: Vec3,
+    /// Rotational inertia about `com`.
+    pub inertia: Mat3,
+}
+
+impl Default for BodyInertia {
+    fn default() -> Self {
+        Self {
+            mass: 0.0,
+            com: Vec3::zeros(),
+            inertia: Mat3::zeros(),
+        }
+    }
+}
+
+impl BodyInertia {
+    /// A URDF `<inertial>` (`[ixx, ixy, ixz, iyy, iyz, izz]` about the centre of mass, in the
+    /// inertial frame) placed at `frame_from_inertial`.
+    pub fn from_urdf(mass: f64, inertia: [f64; 6], frame_from_inertial: &Pose) -> Self {
+        let [xx, xy, xz, yy, yz, zz] = inertia;
+        let i = Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
+        let r = frame_from_inertial.rot;
+        Self {
+            mass,
+            com: frame_from_inertial.pos,
+            inertia: r * i * r.transpose(),
+        }
+    }
+
+    /// The two bodies as one (parallel-axis theorem).
+    pub fn add(&self, o: &Self) -> Self {
+        let m = self.mass + o.mass;
+        if m <= 0.0 {
+            return Self::default();
+        }
+        let c = (self.com * self.mass + o.com * o.mass) / m;
+        let shift = |b: &Self| {
+            let d = b.com - c;
+            (Mat3::identity() * d.norm_squared() - d * d.transpose()) * b.mass
+        };
+        Self {
+            mass: m,
+            com: c,
+            inertia: self.inertia + o.inertia + shift(self) + shift(o),
+        }
+    }
+
+    /// This body seen from another frame: `other_from_this`.
+    pub fn moved(&self, other_from_this: &Pose) -> Self {
+        let r = other_from_this.rot;
+        Self {
+            mass: self.mass,
+            com: other_from_this.transform_point(&self.com),
+            inertia: r * self.inertia * r.transpose(),
         }
     }
 }

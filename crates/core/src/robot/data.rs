@@ -2,7 +2,7 @@
 //! allocated once. The collision queries' scratch is [`super::collision::GeometryData`].
 
 use super::model::Model;
-use crate::math::Pose;
+use crate::math::{Pose, Vec3};
 
 /// Scratch buffers written by [`super::fk`] and [`super::jacobian`] (the kinematics), with the
 /// IK solvers' own workspace beside them.
@@ -22,6 +22,8 @@ pub struct Data {
     /// from that configuration skips its first FK.
     pub(crate) frames_q: Vec<f64>,
     pub(crate) frames_valid: bool,
+    /// The inverse dynamics' scratch ([`super::dynamics::rnea`]).
+    pub(crate) dynamics: DynScratch,
 }
 
 /// Scratch of the IK solvers ([`super::ik`]), sized for a chain of `n` joints.
@@ -73,6 +75,7 @@ impl Data {
             ik: IkWorkspace::new(n),
             frames_q: vec![0.0; n],
             frames_valid: false,
+            dynamics: DynScratch::new(n),
         }
     }
 
@@ -88,5 +91,24 @@ impl Data {
     #[inline]
     pub fn jacobian_column(&self, i: usize) -> &[f64; 6] {
         &self.jac[i]
+    }
+}
+
+/// Per-joint scratch of [`super::dynamics::rnea`]: angular velocity, angular acceleration and the linear
+/// acceleration of each joint frame's origin (gravity folded in), base frame.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct DynScratch {
+    pub(crate) w: Vec<Vec3>,
+    pub(crate) dw: Vec<Vec3>,
+    pub(crate) a: Vec<Vec3>,
+}
+
+impl DynScratch {
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            w: vec![Vec3::zeros(); n],
+            dw: vec![Vec3::zeros(); n],
+            a: vec![Vec3::zeros(); n],
+        }
     }
 }

@@ -10,6 +10,7 @@ mod chain;
 pub mod collision;
 pub mod culprit;
 mod data;
+pub mod dynamics;
 mod home;
 mod identity;
 pub mod ik;

@@ -151,9 +151,30 @@ pub struct Model {
     /// this is internal frame of the last joint → TCP (or tip).
     #[serde(skip)]
     pub(crate) last_to_tcp: Pose,
+    /// The rigid body moving with each chain joint, every link after it lumped (Pinocchio's
+    /// `Model::inertias`; [`super::dynamics`]).
+    #[serde(skip)]
+    pub inertias: Vec<super::chain::BodyInertia>,
 }
 
 impl Model {
+    /// The lumped body of every chain joint (index = joint index; [`super::dynamics`]).
+    pub(crate) fn lumped_inertias(&self) -> Vec<super::chain::BodyInertia> {
+        let mut out = vec![super::chain::BodyInertia::default(); self.dof()];
+        for l in &self.links {
+            let Some(i) = l.after_joint else { continue };
+            let b = super::chain::BodyInertia::from_urdf(
+                l.inertial.mass,
+                l.inertial.inertia,
+                &l.from_joint.mul(&l.inertial.origin),
+            );
+            if b.mass > 0.0 {
+                out[i] = out[i].add(&b);
+            }
+        }
+        out
+    }
+
     /// Number of movable joints (the length of every `q`).
     #[inline]
     pub fn dof(&self) -> usize {

@@ -541,7 +541,7 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, origin: &str, opts: &ModelOptions
             ));
         }
     }
-    Ok(Model {
+    let mut model = Model {
         off_chain,
         warnings,
         name: robot.name.clone(),
@@ -553,5 +553,8 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, origin: &str, opts: &ModelOptions
         joints,
         links,
         last_to_tcp,
-    })
+        inertias: Vec::new(),
+    };
+    model.inertias = model.lumped_inertias();
+    Ok(model)
 }
