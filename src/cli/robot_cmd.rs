@@ -374,14 +374,17 @@ fn info(model: &Model, geometry: &GeometryModel, json: bool) -> Result<()> {
     let joints: Vec<_> = model
         .joints
         .iter()
-        .map(|j| {
+        .zip(&model.dynamic_limits)
+        .map(|(j, l)| {
             json!({
                 "name": j.name,
                 "type": j.kind,
                 "lower": j.lower,
                 "upper": j.upper,
                 "velocity": if j.velocity.is_finite() { json!(j.velocity) } else { json!(null) },
-                "effort": j.effort,
+                "effort": l.effort.unwrap_or(j.effort),
+                "acceleration": l.acceleration,
+                "jerk": l.jerk,
                 "axis": j.axis,
                 "parent_link": j.parent_link,
                 "child_link": j.child_link,
@@ -409,6 +412,7 @@ fn info(model: &Model, geometry: &GeometryModel, json: bool) -> Result<()> {
             },
             "joint_names": model.joint_names(),
             "joints": joints,
+            "limits_source": model.limits_source,
             "links": model.links.iter().map(|l| &l.name).collect::<Vec<_>>(),
             "collision": {
                 "bodies": geometry.bodies.iter().zip(geometry.labels()).map(|(b, label)| json!({
@@ -450,18 +454,29 @@ fn info(model: &Model, geometry: &GeometryModel, json: bool) -> Result<()> {
         );
     }
     println!(
-        "{:<18} {:<10} {:>9} {:>9} {:>9}",
-        "joint", "type", "lower", "upper", "vel"
+        "{:<18} {:<10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "joint", "type", "lower", "upper", "vel", "acc", "jerk", "effort"
     );
-    for j in &model.joints {
+    let opt = |v: Option<f64>| v.map_or("-".to_owned(), |x| format!("{x}"));
+    for (j, l) in model.joints.iter().zip(&model.dynamic_limits) {
         println!(
-            "{:<18} {:<10} {:>9.4} {:>9.4} {:>9.3}",
+            "{:<18} {:<10} {:>9.4} {:>9.4} {:>9.3} {:>9} {:>9} {:>9}",
             j.name,
             format!("{:?}", j.kind).to_lowercase(),
             j.lower,
             j.upper,
-            j.velocity
+            j.velocity,
+            opt(l.acceleration),
+            opt(l.jerk),
+            opt(l.effort)
         );
+    }
+    match &model.limits_source {
+        Some(s) => println!("limits beyond the URDF: {s}"),
+        None => println!(
+            "limits beyond the URDF: none (acceleration and jerk not given: checks of them are \
+             skipped; add <robot>.limits.json beside the URDF)"
+        ),
     }
     println!("FK at q = 0: position {}", fmt_vec(t.pos.as_slice()));
     println!(

@@ -15,6 +15,7 @@
 
 mod gate_ik;
 mod kinematics;
+mod limits;
 mod plan;
 mod planning;
 mod qgmm;

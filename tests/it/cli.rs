@@ -888,3 +888,46 @@ fn torque_json_contract_and_bad_input() {
         assert!(err.contains(names), "{err}");
     }
 }
+
+#[test]
+fn robot_limits_come_from_a_file_beside_the_urdf() {
+    let v = json(&["robot", "info", "panda", "--json"]);
+    assert_eq!(v["joints"][1]["acceleration"], 7.5);
+    assert_eq!(v["joints"][1]["jerk"], 3750.0);
+    assert_eq!(v["joints"][4]["effort"], 12.0);
+    assert!(v["limits_source"].as_str().unwrap().contains("Franka"));
+    let v = json(&["robot", "info", "rm75", "--json"]);
+    assert!(v["joints"][0]["acceleration"].is_null() && v["joints"][0]["jerk"].is_null());
+    assert!(v["limits_source"].is_null());
+    // A user's URDF with its limits file; one for another robot is refused naming both.
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = dir.path().join("arm.urdf");
+    std::fs::copy(asset("robots/rm75.urdf"), &urdf).unwrap();
+    let lim = dir.path().join("arm.limits.json");
+    std::fs::write(
+        &lim,
+        r#"{"schema_version": 1, "source": "bench test", "joints": {"joint_3": {"acceleration": 4.0, "jerk": 100.0}}}"#,
+    )
+    .unwrap();
+    let v = json(&[
+        "robot",
+        "info",
+        urdf.to_str().unwrap(),
+        "--tip",
+        "link_7",
+        "--json",
+    ]);
+    assert_eq!(v["joints"][2]["acceleration"], 4.0);
+    assert!(v["joints"][0]["acceleration"].is_null());
+    std::fs::write(
+        &lim,
+        r#"{"schema_version": 1, "source": "x", "joints": {"panda_joint1": {"jerk": 5.0}}}"#,
+    )
+    .unwrap();
+    let (code, _, err) = run(&["robot", "info", urdf.to_str().unwrap(), "--tip", "link_7"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("arm.limits.json") && err.contains("panda_joint1"),
+        "{err}"
+    );
+}

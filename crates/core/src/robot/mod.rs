@@ -15,6 +15,7 @@ mod home;
 mod identity;
 pub mod ik;
 mod kinematics;
+pub mod limits;
 mod metrics;
 mod model;
 pub mod sequential;

@@ -120,6 +120,17 @@ impl SignedPerm {
     }
 }
 
+/// A chain joint's limits beyond position and velocity (`None`: not given, skipped).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DynamicLimits {
+    /// rad/s² (m/s²).
+    pub acceleration: Option<f64>,
+    /// rad/s³ (m/s³).
+    pub jerk: Option<f64>,
+    /// N·m (N): the file's, else the URDF's when > 0.
+    pub effort: Option<f64>,
+}
+
 /// An immutable serial chain from the URDF root link to a tip link (plus an optional TCP
 /// offset applied after the tip). Build it with [`super::model_from_urdf_str`] or
 /// [`super::Robot`].
@@ -155,9 +166,25 @@ pub struct Model {
     /// `Model::inertias`; [`super::dynamics`]).
     #[serde(skip)]
     pub inertias: Vec<super::chain::BodyInertia>,
+    /// Per chain joint: acceleration, jerk and effort limits (the URDF's effort, overridden and
+    /// completed by a limits file; [`super::limits`]).
+    pub dynamic_limits: Vec<DynamicLimits>,
+    /// Where the limits beyond the URDF come from (`None`: the URDF only).
+    pub limits_source: Option<String>,
 }
 
 impl Model {
+    /// Every chain joint's [`DynamicLimits`] from the URDF alone (efforts > 0 only).
+    pub fn urdf_dynamic_limits(&self) -> Vec<DynamicLimits> {
+        self.joints
+            .iter()
+            .map(|j| DynamicLimits {
+                effort: (j.effort.is_finite() && j.effort > 0.0).then_some(j.effort),
+                ..DynamicLimits::default()
+            })
+            .collect()
+    }
+
     /// The lumped body of every chain joint (index = joint index; [`super::dynamics`]).
     pub(crate) fn lumped_inertias(&self) -> Vec<super::chain::BodyInertia> {
         let mut out = vec![super::chain::BodyInertia::default(); self.dof()];

@@ -12,6 +12,8 @@ pub const SHIPPED_NAMES: [&str; 2] = ["rm75", "panda"];
 
 const RM75_URDF: &str = include_str!("../../../../assets/robots/rm75.urdf");
 const PANDA_URDF: &str = include_str!("../../../../assets/robots/panda.urdf");
+/// Franka's published acceleration, jerk and torque limits (README "Robot limits").
+const PANDA_LIMITS: &str = include_str!("../../../../assets/robots/panda.limits.json");
 
 /// A robot = URDF text + default tip link + TCP offset (applied only to the default tip).
 #[derive(Clone, Debug)]
@@ -26,6 +28,9 @@ pub struct RobotSpec {
     pub tcp_offset: Pose,
     /// Values of movable joints off the chain (fingers, a jaw); the others are held at 0.
     pub fixed_joints: std::collections::BTreeMap<String, f64>,
+    /// The limits file (`<robot>.limits.json` beside the URDF, or the shipped one) and its name:
+    /// acceleration, jerk and effort limits ([`super::limits`]).
+    pub limits: Option<(String, String)>,
 }
 
 /// Marker for the shipped-or-path resolution.
@@ -54,6 +59,8 @@ impl Robot {
                 default_tip: Some("link_7".into()),
                 tcp_offset: Pose::from_translation(Vec3::new(0.0, 0.0, 0.13)),
                 fixed_joints: Default::default(),
+                // RealMan publishes no acceleration or jerk limits: none ship.
+                limits: None,
             }),
             "panda" => Ok(RobotSpec {
                 origin: "panda".into(),
@@ -61,6 +68,7 @@ impl Robot {
                 default_tip: Some("panda_hand_tcp".into()),
                 tcp_offset: Pose::IDENTITY,
                 fixed_joints: Default::default(),
+                limits: Some((PANDA_LIMITS.into(), "panda.limits.json".into())),
             }),
             path => {
                 let p = std::path::Path::new(path);
@@ -74,12 +82,19 @@ impl Robot {
                         ),
                     ));
                 }
+                let lf = super::limits::beside(p);
+                let limits = if lf.is_file() {
+                    Some((crate::io::read_text(&lf)?, lf.display().to_string()))
+                } else {
+                    None
+                };
                 Ok(RobotSpec {
                     origin: path.into(),
                     urdf: crate::io::read_text(p)?,
                     default_tip: None,
                     tcp_offset: Pose::IDENTITY,
                     fixed_joints: Default::default(),
+                    limits,
                 })
             }
         }
@@ -129,7 +144,11 @@ impl RobotSpec {
                 fixed_joints: self.fixed_joints.clone(),
             },
         };
-        model_from_urdf_str(&self.urdf, &self.origin, &opts)
+        let mut model = model_from_urdf_str(&self.urdf, &self.origin, &opts)?;
+        if let Some((text, src)) = &self.limits {
+            super::limits::apply(&mut model, text, src)?;
+        }
+        Ok(model)
     }
 
     /// The geometry model of `model` (built from this description) from the URDF's

@@ -554,7 +554,10 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, origin: &str, opts: &ModelOptions
         links,
         last_to_tcp,
         inertias: Vec::new(),
+        dynamic_limits: Vec::new(),
+        limits_source: None,
     };
     model.inertias = model.lumped_inertias();
+    model.dynamic_limits = model.urdf_dynamic_limits();
     Ok(model)
 }
