@@ -38,6 +38,21 @@ pub(crate) enum SceneCmd {
         /// Seed.
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// Frames per second of the time stamps (default 12.5: one frame every 0.08 s; a
+        /// human demonstration filmed at 30 fps is `--fps 30`), in (0, 1000].
+        #[arg(long, conflicts_with = "duration", allow_hyphen_values = true)]
+        fps: Option<f64>,
+        /// The trajectory's whole duration in seconds instead (first to last frame), in
+        /// (0, 3600].
+        #[arg(long, allow_hyphen_values = true)]
+        duration: Option<f64>,
+        /// Extra per-frame tracker jitter in position, standard deviation per axis (mm,
+        /// [0, 50]; default 0), seeded.
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        pose_noise_mm: f64,
+        /// Extra per-frame tracker jitter in rotation, per axis (degrees, [0, 30]; default 0).
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        pose_noise_deg: f64,
         /// Output file.
         #[arg(long)]
         out: PathBuf,
@@ -440,10 +455,36 @@ pub(crate) fn scene(cmd: SceneCmd) -> Result<()> {
             robot,
             tool,
             seed,
+            fps,
+            duration,
+            pose_noise_mm,
+            pose_noise_deg,
             out,
         } => {
             let r = tool.synth_robot(&robot)?;
-            let f = synth::generate_for(&task, seed, &r).ok_or_else(|| {
+            let within = |name: &str, v: f64, lo: f64, hi: f64, open: bool| -> Result<f64> {
+                let ok = v.is_finite() && v <= hi && if open { v > lo } else { v >= lo };
+                if ok {
+                    Ok(v)
+                } else {
+                    Err(bad(format!(
+                        "{name}: {v} is not in {}{lo}, {hi}]",
+                        if open { "(" } else { "[" }
+                    )))
+                }
+            };
+            let frames = synth::FRAMES as f64;
+            let frame_dt_s = match (fps, duration) {
+                (Some(f), _) => 1.0 / within("--fps", f, 0.0, 1000.0, true)?,
+                (None, Some(d)) => within("--duration", d, 0.0, 3600.0, true)? / (frames - 1.0),
+                (None, None) => synth::DEFAULT_FRAME_DT_S,
+            };
+            let opts = synth::SynthOptions {
+                frame_dt_s,
+                pose_noise_mm: within("--pose-noise-mm", pose_noise_mm, 0.0, 50.0, false)?,
+                pose_noise_deg: within("--pose-noise-deg", pose_noise_deg, 0.0, 30.0, false)?,
+            };
+            let f = synth::generate_with(&task, seed, &r, &opts).ok_or_else(|| {
                 bad(format!(
                     "--task: \"{task}\" is not one of {}",
                     synth::TASKS.join(", ")

@@ -931,3 +931,54 @@ fn robot_limits_come_from_a_file_beside_the_urdf() {
         "{err}"
     );
 }
+
+#[test]
+fn scene_synth_sets_the_pace_and_the_trackers_jitter() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = |name: &str| dir.path().join(name).display().to_string();
+    let synth = |extra: &[&str], name: &str| -> serde_json::Value {
+        let o = out(name);
+        let mut a = vec![
+            "scene", "synth", "--task", "peg", "--seed", "7", "--out", &o,
+        ];
+        a.extend(extra);
+        let (code, _, err) = run(&a);
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str(&std::fs::read_to_string(&o).unwrap()).unwrap()
+    };
+    let last = |v: &serde_json::Value| {
+        v["trajectory"].as_array().unwrap().last().unwrap()["t"]
+            .as_f64()
+            .unwrap()
+    };
+    let base = synth(&[], "a.json");
+    assert!((last(&base) - 7.92).abs() < 1e-9);
+    let human = synth(&["--fps", "30"], "b.json");
+    assert!((last(&human) - 99.0 / 30.0).abs() < 1e-9);
+    let five = synth(&["--duration", "5"], "c.json");
+    assert!((last(&five) - 5.0).abs() < 1e-9);
+    // The pace moves only the time stamps.
+    for k in ["grasps", "obstacles", "task", "object"] {
+        assert_eq!(base[k], human[k], "{k}");
+    }
+    let noisy = synth(&["--pose-noise-mm", "2", "--pose-noise-deg", "1"], "d.json");
+    assert_eq!(base["grasps"], noisy["grasps"]);
+    assert_ne!(base["trajectory"], noisy["trajectory"]);
+    // Seeded: the same jitter again.
+    let again = synth(&["--pose-noise-mm", "2", "--pose-noise-deg", "1"], "e.json");
+    assert_eq!(noisy, again);
+    for (args, name) in [
+        (vec!["--fps", "0"], "--fps"),
+        (vec!["--duration", "-1"], "--duration"),
+        (vec!["--pose-noise-mm", "51"], "--pose-noise-mm"),
+        (vec!["--pose-noise-deg", "nan"], "--pose-noise-deg"),
+    ] {
+        let o = out("bad.json");
+        let mut a = vec!["scene", "synth", "--task", "peg", "--out", &o];
+        a.extend(args);
+        let (code, _, err) = run(&a);
+        assert_eq!(code, 2, "{a:?}: {err}");
+        assert!(err.contains(name), "{err}");
+        assert!(!std::path::Path::new(&o).exists());
+    }
+}

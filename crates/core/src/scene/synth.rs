@@ -166,9 +166,49 @@ pub fn generate(task: &str, seed: u64) -> Option<SceneFile> {
     generate_for(task, seed, &SynthRobot::rm75())
 }
 
+/// The generator's pace: one frame every 0.08 s (12.5 frames/s, 7.92 s for the 100 frames of a
+/// pick-and-place), a deliberate robot-like pace. A human demonstration filmed at 30 fps
+/// covers the same frames in 3.3 s (`--fps 30`).
+pub const DEFAULT_FRAME_DT_S: f64 = 0.08;
+
+/// How a synthetic scene's time stamps and tracker noise are made.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SynthOptions {
+    /// Seconds between frames (default [`DEFAULT_FRAME_DT_S`]).
+    pub frame_dt_s: f64,
+    /// Extra per-frame position jitter of the pose tracker, standard deviation per axis (mm):
+    /// independent between frames (the frame-to-frame jitter a second difference amplifies),
+    /// on top of the generator's slowly varying tracking error. Default 0.
+    pub pose_noise_mm: f64,
+    /// The same for the rotation, per axis of the rotation vector (degrees). Default 0.
+    pub pose_noise_deg: f64,
+}
+
+impl Default for SynthOptions {
+    fn default() -> Self {
+        Self {
+            frame_dt_s: DEFAULT_FRAME_DT_S,
+            pose_noise_mm: 0.0,
+            pose_noise_deg: 0.0,
+        }
+    }
+}
+
 /// The scene of `task` with `seed` for `robot` (`None` for an unknown task). The same task and
 /// seed draw the same random numbers for every robot: only the scale differs.
 pub fn generate_for(task: &str, seed: u64, robot: &SynthRobot) -> Option<SceneFile> {
+    generate_with(task, seed, robot, &SynthOptions::default())
+}
+
+/// [`generate_for`] with its pace and tracker jitter set by `opts`. The jitter draws from its
+/// own seeded stream, so the scene's layout and grasps do not change with it (nor with the
+/// pace).
+pub fn generate_with(
+    task: &str,
+    seed: u64,
+    robot: &SynthRobot,
+    opts: &SynthOptions,
+) -> Option<SceneFile> {
     let sp = spec(task)?;
     let k = robot.scale;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(
@@ -278,7 +318,12 @@ pub fn generate_for(task: &str, seed: u64, robot: &SynthRobot) -> Option<SceneFi
     };
     let lifted = Pose::new(start.rot, start.pos + Vec3::new(0.0, 0.0, sp.lift_m));
     let n = FRAMES;
-    let dt = 0.08;
+    let dt = opts.frame_dt_s;
+    let mut jitter = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7155_e7a1_0ac4_3b1d);
+    let (jp, jr) = (opts.pose_noise_mm * 1e-3, opts.pose_noise_deg.to_radians());
+    // The object at frame 0 as the grasp generator saw it (before the tracker's jitter: the
+    // grasps come from the RGB-D frame, not from the tracker).
+    let mut tracked0 = Pose::IDENTITY;
     let arrival = n - sp.departure - sp.transport;
     // AR(1) tracking noise: position ~1.5 mm, rotation ~0.5 degree, correlation 0.9.
     let (rho, sp_pos, sp_rot) = (0.9_f64, 0.0015, 0.5_f64.to_radians());
@@ -303,14 +348,31 @@ pub fn generate_for(task: &str, seed: u64, robot: &SynthRobot) -> Option<SceneFi
             np[i] = rho * np[i] + k * sp_pos * normal(&mut rng);
             nr[i] = rho * nr[i] + k * sp_rot * normal(&mut rng);
         }
-        let noisy = Pose::new(so3::exp(&nr) * clean.rot, clean.pos + np);
+        let mut noisy = Pose::new(so3::exp(&nr) * clean.rot, clean.pos + np);
+        if t == 0 {
+            tracked0 = noisy;
+        }
+        if jp > 0.0 || jr > 0.0 {
+            let dp = Vec3::new(
+                normal(&mut jitter),
+                normal(&mut jitter),
+                normal(&mut jitter),
+            );
+            let dr = Vec3::new(
+                normal(&mut jitter),
+                normal(&mut jitter),
+                normal(&mut jitter),
+            );
+            noisy = Pose::new(so3::exp(&(dr * jr)) * noisy.rot, noisy.pos + dp * jp);
+        }
         trajectory.push(TrajectoryFrameFile {
             t: t as f64 * dt,
             pose: PoseFile::from_pose(&noisy),
         });
     }
     let obj0 = {
-        let p = &trajectory[0].pose;
+        // Through the file's form, as a reader of the scene sees it.
+        let p = PoseFile::from_pose(&tracked0);
         Pose::from_pos_quat(
             p.position.unwrap_or_default(),
             p.quaternion_xyzw.unwrap_or([0.0, 0.0, 0.0, 1.0]),
