@@ -235,10 +235,7 @@ mod tests {
     use crate::robot::{Robot, TipChoice};
 
     fn model(name: &str) -> Model {
-        Robot::resolve(name)
-            .unwrap()
-            .build(&TipChoice::Default)
-            .unwrap()
+        Robot::load(name, &TipChoice::Default).unwrap()
     }
 
     #[test]

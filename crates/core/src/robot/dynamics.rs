@@ -115,10 +115,7 @@ mod tests {
     use crate::robot::{Robot, TipChoice};
 
     fn model(name: &str) -> Model {
-        Robot::resolve(name)
-            .unwrap()
-            .build(&TipChoice::Default)
-            .unwrap()
+        Robot::load(name, &TipChoice::Default).unwrap()
     }
 
     /// At rest the torques hold the arm against gravity: τ = Jᵀ-weighted gravity, which a
