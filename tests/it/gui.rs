@@ -469,3 +469,37 @@ fn why_not_applies_the_smallest_change_as_an_undoable_edit() {
             .passed()
     );
 }
+
+#[test]
+fn a_point_clouds_margins_are_in_the_obstacle_list() {
+    let dir = tempfile::tempdir().unwrap();
+    // A small wall of points beside the tray, as a binary PLY.
+    let mut ply = b"ply\nformat binary_little_endian 1.0\nelement vertex 400\nproperty float x\nproperty float y\nproperty float z\nend_header\n".to_vec();
+    for k in 0..400 {
+        for v in [0.7f32, -0.4 + 0.002 * k as f32, 0.2 + 0.0005 * k as f32] {
+            ply.extend(v.to_le_bytes());
+        }
+    }
+    std::fs::write(dir.path().join("wall.ply"), ply).unwrap();
+    let mut s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(asset("scenes/tray.json")).unwrap()).unwrap();
+    s["point_cloud"] = serde_json::json!({"id": "wall", "path": "wall.ply",
+        "frame": {"position": [0, 0, 0], "quaternion_xyzw": [0, 0, 0, 1]}});
+    let path = dir.path().join("tray_wall.json");
+    std::fs::write(&path, s.to_string()).unwrap();
+    let a = app_for(
+        path.to_str().unwrap(),
+        Settings::default(),
+        &physv2a_core::robot::collision::MeshSearch::from_env(),
+        Method::M2,
+    );
+    let mut h = harness(a);
+    settle(&mut h);
+    let t = h.state().trace.clone().unwrap();
+    let wall = t.obstacles.iter().find(|o| o.id == "wall").unwrap();
+    assert!(wall.voxels.as_ref().is_some_and(|v| v.counts.kept == 400));
+    h.get_by_label("Obstacles (6)").click();
+    h.run_steps(2);
+    h.get_by_label("cloud: robot margin (m)");
+    h.get_by_label("wall");
+}

@@ -158,6 +158,28 @@ impl PanelApp {
                     ui.horizontal(|ui| {
                         ui.checkbox(&mut s.collision.obstacles, "check obstacles");
                     });
+                    // A depth cloud's own points removed before voxelising (README "Point
+                    // clouds"): how far from the table, the object and the robot.
+                    let clouds = self
+                        .trace
+                        .as_ref()
+                        .is_some_and(|t| t.obstacles.iter().any(|o| o.voxels.is_some()));
+                    if clouds {
+                        egui::Grid::new("cloud_margins")
+                            .num_columns(2)
+                            .show(ui, |ui| {
+                                let c = &mut s.collision;
+                                for (name, v) in [
+                                    ("cloud: table margin (m)", &mut c.cloud_table_margin_m),
+                                    ("cloud: object margin (m)", &mut c.cloud_object_margin_m),
+                                    ("cloud: robot margin (m)", &mut c.cloud_robot_margin_m),
+                                ] {
+                                    ui.label(name);
+                                    ui.add(egui::DragValue::new(v).speed(0.001).range(0.0..=0.2));
+                                    ui.end_row();
+                                }
+                            });
+                    }
                     for (id, region) in &ids {
                         let mut on = !s.collision.disabled_obstacles.contains(id);
                         let label = if *region {
