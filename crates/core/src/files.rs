@@ -5,7 +5,7 @@
 //! names a file. Without a reader, a referenced file is an error naming it (primitives, the
 //! shipped robots and the synthetic scenes need none).
 //!
-//! The core still finds the file (ROS-style `package://` resolution, `crate::robot::collision`'s
+//! The core still finds the file (ROS-style `package://` resolution, the robot collision geometry's
 //! mesh search) and bounds its size ([`crate::limits::MAX_FILE_BYTES`]) before the reader opens
 //! it; what comes back is checked here for finite numbers and indices in range.
 

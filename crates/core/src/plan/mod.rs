@@ -231,16 +231,16 @@ impl Planner<'_> {
     /// Whether `b` differs from `a` only in the keys that classify (so a trace measured in
     /// every stage under `a` re-classifies exactly under `b`).
     pub fn only_classify_differs(a: &Settings, b: &Settings) -> bool {
-        let mut x = a.clone();
-        x.sigma_min_safe = b.sigma_min_safe;
-        x.kappa_safe = b.kappa_safe;
-        x.joint_limit_margin = b.joint_limit_margin;
-        x.continuity_max_step_rad = b.continuity_max_step_rad;
-        x.qgmm_threshold = b.qgmm_threshold;
-        x.workspace.reach_margin_m = b.workspace.reach_margin_m;
-        x.workspace.base_cylinder_radius_m = b.workspace.base_cylinder_radius_m;
-        x.joint_speed_fraction = b.joint_speed_fraction;
-        x == *b
+        let (Ok(mut x), Ok(y)) = (serde_json::to_value(a), serde_json::to_value(b)) else {
+            return false;
+        };
+        for k in why_not::CLASSIFY_ONLY {
+            let ptr = format!("/{}", k.replace('.', "/"));
+            if let (Some(slot), Some(v)) = (x.pointer_mut(&ptr), y.pointer(&ptr)) {
+                slot.clone_from(v);
+            }
+        }
+        x == y
     }
 
     /// The trace from the gate's candidate traces: survivors, score (Eq. 20), selection,

@@ -24,6 +24,19 @@ use super::candidate::{CandidateTrace, StageResult};
 use super::settings::Settings;
 use super::stage::StageId;
 
+/// Settings keys that only classify: no gate measurement depends on them (README "Why not";
+/// the one list [`super::Planner::only_classify_differs`] reads).
+pub const CLASSIFY_ONLY: [&str; 8] = [
+    "sigma_min_safe",
+    "kappa_safe",
+    "joint_limit_margin",
+    "continuity_max_step_rad",
+    "qgmm_threshold",
+    "workspace.reach_margin_m",
+    "workspace.base_cylinder_radius_m",
+    "joint_speed_fraction",
+];
+
 /// Settings keys whose change needs a re-run (they change what the gate computes).
 pub const NEEDS_RERUN: [&str; 7] = [
     "ik.endpoint_pos_m",
@@ -333,12 +346,8 @@ pub fn why_not(
         .cloned()
         .collect();
     let passes = blocked.is_empty() && needs_rerun.is_empty();
-    let list = all
-        .iter()
-        .map(|(k, v)| format!("{k} {} {}", direction(k), short(*v)))
-        .collect::<Vec<_>>()
-        .join(", ");
-    let own_text = own_list(&own);
+    let list = change_list(&all);
+    let own_text = change_list(&own);
     let summary = if !unmeasured.is_empty() && blocked.len() == 1 && !own.is_empty() {
         format!(
             "passes {} at {own_text}; the stages after it were not measured",
@@ -366,7 +375,7 @@ pub fn why_not(
 }
 
 /// `key ≤ value, ...`.
-fn own_list(m: &BTreeMap<String, f64>) -> String {
+fn change_list(m: &BTreeMap<String, f64>) -> String {
     m.iter()
         .map(|(k, v)| format!("{k} {} {}", direction(k), short(*v)))
         .collect::<Vec<_>>()

@@ -1,7 +1,7 @@
 //! The scene's depth point clouds (schema 3): read through the installed reader of geometry
 //! files ([`crate::files`]), placed by their `frame`, cropped, and checked against the voxel
 //! grid's limits. Filtering (the object's, the robot's and the table's points) and voxelising
-//! need the robot and the settings, and happen per run (`crate::plan::cloud`).
+//! need the robot and the settings, and happen per run (README "Point clouds").
 
 use std::sync::Arc;
 
@@ -33,7 +33,7 @@ pub struct Cloud {
     pub points: Arc<Vec<Vec3>>,
 }
 
-/// The obstacles a run last built from a scene's clouds (`crate::plan::cloud`), with what they
+/// The obstacles a run last built from a scene's clouds (the planner fills it), with what they
 /// were built for (an opaque key of bits), shared by the scene's clones.
 #[derive(Clone, Debug, Default)]
 pub struct CloudCache(pub(crate) Arc<std::sync::Mutex<Option<CachedClouds>>>);

@@ -52,9 +52,9 @@ pub struct Scene {
     /// The cell's obstacles (schema 3), placed.
     pub obstacles: Vec<Obstacle>,
     /// The cell's point clouds (schema 3), read and cropped: obstacles once filtered and
-    /// voxelised for a run (`crate::plan::cloud`).
+    /// voxelised for a run (README "Point clouds").
     pub clouds: Vec<cloud::Cloud>,
-    /// The clouds' last obstacles for a run (`crate::plan::cloud`).
+    /// The clouds' last obstacles for a run (README "Point clouds").
     pub cloud_cache: cloud::CloudCache,
     /// Warnings (e.g. quaternions normalised).
     pub warnings: Vec<String>,

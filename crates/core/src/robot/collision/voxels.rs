@@ -10,7 +10,7 @@
 //!
 //! A real depth cloud also sees the object, the robot and the table: [`Near`] answers "is this
 //! point within `margin` of a body" for the filter that removes them
-//! (`crate::plan::cloud`).
+//! (the planner's, README "Point clouds").
 
 use std::sync::Arc;
 
