@@ -24,8 +24,8 @@ use crate::math::Pose;
 use crate::math::spline::JointSpline;
 use crate::robot::collision::sweep::{SweepRadii, SweepScratch, sweep_segment};
 use crate::robot::collision::{
-    Closest, CollisionSetup, FrameRule, GeometryData, GeometryModel, HeldObject, Party, closest,
-    place, place_after_fk,
+    Closest, CollisionSetup, FrameRule, GeometryData, GeometryModel, HeldObject, Party, any_below,
+    closest, place, place_after_fk,
 };
 use crate::robot::{Data, Model};
 use crate::scene::Scene;
@@ -262,6 +262,23 @@ impl CollisionContext {
         probe.closest_after_fk(&self.geometry, &self.setup, &self.rule(t), data)
     }
 
+    /// True when no pair at waypoint `t` is closer than its requirement, for the
+    /// configuration of the last FK in `data`: a decision query, [`Self::closest_after_fk`]
+    /// `.is_none_or(|c| c.clearance() >= 0.0)` without measuring the pairs it certifies.
+    pub fn free_after_fk(&self, data: &Data, probe: &mut CollisionProbe, t: usize) -> bool {
+        place_after_fk(&self.geometry, data, &mut probe.gdata);
+        any_below(
+            &self.geometry,
+            &self.setup,
+            probe.held.as_ref(),
+            &self.rule(t),
+            data,
+            &mut probe.gdata,
+            0.0,
+        )
+        .is_none()
+    }
+
     /// The table requirements at waypoint `t`.
     pub fn rule(&self, t: usize) -> FrameRule {
         let m = self.setup.table_margin;
@@ -344,6 +361,7 @@ impl CollisionContext {
             None
         };
         let mut sweep = sweep;
+        let mut parties: Vec<(Party, Party)> = Vec::new();
         for (t, q) in joints.iter().enumerate() {
             place(model, &self.geometry, data, &mut probe.gdata, q);
             let Some(c) = closest(
@@ -356,11 +374,13 @@ impl CollisionContext {
             ) else {
                 continue;
             };
-            let names = [self.name(c.a), self.name(c.b)];
-            let k = match tr.pairs.iter().position(|p| *p == names) {
+            // Parties name their pair uniquely (bodies have unique labels), so the names are
+            // made once per distinct pair.
+            let k = match parties.iter().position(|p| *p == (c.a, c.b)) {
                 Some(k) => k,
                 None => {
-                    tr.pairs.push(names);
+                    parties.push((c.a, c.b));
+                    tr.pairs.push([self.name(c.a), self.name(c.b)]);
                     tr.pairs.len() - 1
                 }
             };

@@ -190,8 +190,7 @@ pub(crate) fn collision_free(
     let (Some(cc), Some(probe)) = (&ctx.collision, probe) else {
         return true;
     };
-    cc.closest_after_fk(data, probe, t)
-        .is_none_or(|c| c.clearance() >= 0.0)
+    cc.free_after_fk(data, probe, t)
 }
 
 /// Continuity, and with the `dynamics` stage on (under `timing.mode: video`) the

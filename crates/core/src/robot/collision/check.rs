@@ -9,7 +9,7 @@
 use serde::Serialize;
 
 use super::body::{Body, Core};
-use super::distance::{Separation, above_table, separation};
+use super::distance::{Separation, above_table, separation, separation_within};
 use super::{GeometryData, GeometryModel};
 use crate::math::{Pose, Vec3};
 use crate::robot::{Data, Model, fk};
@@ -262,8 +262,7 @@ pub fn closest(
 }
 
 /// [`closest`] among the pairs whose clearance is below `below` (`None`: every pair keeps at
-/// least `below`). With `below` near 0 this is a decision query: the bounds skip every pair
-/// they certify, and only pairs that may violate are measured exactly.
+/// least `below`).
 pub fn closest_below(
     geometry: &GeometryModel,
     setup: &CollisionSetup,
@@ -273,20 +272,62 @@ pub fn closest_below(
     gdata: &mut GeometryData,
     below: f64,
 ) -> Option<Closest> {
+    search(geometry, setup, object, rule, data, gdata, below, false)
+}
+
+/// A decision query: some pair whose clearance is below `below`, or `None` when every pair
+/// keeps at least `below`. It stops at the first such pair (not necessarily the closest), so
+/// the bounds skip every pair they certify and a violation ends the search at once.
+pub fn any_below(
+    geometry: &GeometryModel,
+    setup: &CollisionSetup,
+    object: Option<&HeldObject>,
+    rule: &FrameRule,
+    data: &Data,
+    gdata: &mut GeometryData,
+    below: f64,
+) -> Option<Closest> {
+    search(geometry, setup, object, rule, data, gdata, below, true)
+}
+
+/// One pair the branch and bound may measure exactly.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Check {
+    /// Body against the table.
+    Table(usize),
+    /// The held object against the table.
+    ObjectTable,
+    /// An enabled robot pair (index into [`CollisionSetup::pairs`]).
+    Pair(usize),
+    /// Obstacle `k` against body `i`.
+    Obstacle(usize, usize),
+    /// Obstacle `k` against the held object.
+    ObstacleObject(usize),
+    /// Body `i` against the held object.
+    ObjectBody(usize),
+}
+
+/// Branch and bound over every checked pair: a lower bound on each pair's clearance (bounding
+/// spheres, an obstacle's box, the table's support), then the exact queries in ascending order
+/// of bound until the next bound is not below the best clearance found (or, with `first`, until
+/// the first clearance below `below`). Ties keep the pair enumerated first.
+#[allow(clippy::too_many_arguments)]
+fn search(
+    geometry: &GeometryModel,
+    setup: &CollisionSetup,
+    object: Option<&HeldObject>,
+    rule: &FrameRule,
+    data: &Data,
+    gdata: &mut GeometryData,
+    below: f64,
+    first: bool,
+) -> Option<Closest> {
     let bodies = &geometry.bodies;
     // Per-body extra requirements (the swept check's motion bounds; 0 otherwise).
-    let inf = std::mem::take(&mut gdata.inflate);
+    let mut queue = std::mem::take(&mut gdata.queue);
+    queue.clear();
+    let inf = &gdata.inflate;
     let inf_o = gdata.inflate_object;
-    let mut best: Option<Closest> = None;
-    let mut best_c = below;
-    let offer = |best: &mut Option<Closest>, best_c: &mut f64, c: Closest| {
-        let v = c.clearance();
-        if v < *best_c {
-            *best_c = v;
-            *best = Some(c);
-        }
-    };
-    // Table: exact and cheap (a support point), after a bound on the sphere.
     for &i in &setup.table_bodies {
         let b = &bodies[i];
         let required = if b.tool {
@@ -294,144 +335,177 @@ pub fn closest_below(
         } else {
             setup.table_margin
         } + inf[i];
-        if gdata.centers[i].z - b.bound_radius - setup.table_z - required >= best_c {
-            continue;
+        let lb = gdata.centers[i].z - b.bound_radius - setup.table_z - required;
+        if lb < below {
+            queue.push((lb, required, Check::Table(i)));
         }
-        let s = above_table(&b.core, b.radius, &gdata.cores[i], setup.table_z);
-        offer(
-            &mut best,
-            &mut best_c,
-            Closest {
-                a: Party::Body(i),
-                b: Party::Table,
-                separation: s,
-                required,
-            },
-        );
     }
     let object_pose = object.map(|o| data.tcp.mul(&o.tcp_from_core));
     if let (Some(o), Some(op), Some(required)) =
         (object, &object_pose, rule.object_table.map(|r| r + inf_o))
-        && op.pos.z - o.bound_radius - setup.table_z - required < best_c
     {
-        let s = above_table(&o.core, 0.0, op, setup.table_z);
-        offer(
-            &mut best,
-            &mut best_c,
-            Closest {
-                a: Party::Object,
-                b: Party::Table,
-                separation: s,
-                required,
-            },
-        );
+        let lb = op.pos.z - o.bound_radius - setup.table_z - required;
+        if lb < below {
+            queue.push((lb, required, Check::ObjectTable));
+        }
     }
-    // Robot pairs: the pair with the smallest bound first, then every pair whose bound is
-    // below the best clearance.
     let m = setup.self_margin;
-    gdata.lbs.clear();
-    let mut first = None;
-    let mut first_lb = f64::INFINITY;
-    let pairs = &setup.pairs;
-    for (k, &(i, j)) in pairs.iter().enumerate() {
-        let lb = lower_bound(bodies, gdata, i, j) - inf[i] - inf[j];
-        gdata.lbs.push(lb);
-        if lb < first_lb {
-            first_lb = lb;
-            first = Some(k);
+    for (k, &(i, j)) in setup.pairs.iter().enumerate() {
+        let required = m + inf[i] + inf[j];
+        let lb = lower_bound(bodies, gdata, i, j) - required;
+        if lb < below {
+            queue.push((lb, required, Check::Pair(k)));
         }
     }
-    let order = first.into_iter().chain(0..pairs.len());
-    for (n, k) in order.enumerate() {
-        if n > 0 && Some(k) == first {
-            continue;
-        }
-        if gdata.lbs[k] - m >= best_c {
-            continue;
-        }
-        let (i, j) = pairs[k];
-        let s = pair_separation(bodies, gdata, i, j);
-        offer(
-            &mut best,
-            &mut best_c,
-            Closest {
-                a: Party::Body(i),
-                b: Party::Body(j),
-                separation: s,
-                required: m + inf[i] + inf[j],
-            },
-        );
-    }
-    // Obstacles against every moving body and the held object (bounding spheres first).
     let om = setup.obstacle_margin;
     for (k, ob) in setup.obstacles.iter().enumerate() {
         for &i in &setup.obstacle_bodies {
-            let b = &bodies[i];
-            let lb = ob.lower_bound(&gdata.centers[i], b.bound_radius);
-            if lb - om - inf[i] >= best_c {
-                continue;
+            let required = om + inf[i];
+            let lb = ob.lower_bound(&gdata.centers[i], bodies[i].bound_radius) - required;
+            if lb < below {
+                queue.push((lb, required, Check::Obstacle(k, i)));
             }
-            let s = separation(
-                &b.core,
-                b.radius,
-                &gdata.cores[i],
-                &ob.core,
-                ob.radius,
-                &ob.core_pose,
-            );
-            offer(
-                &mut best,
-                &mut best_c,
-                Closest {
-                    a: Party::Body(i),
-                    b: Party::Obstacle(k),
-                    separation: s,
-                    required: om + inf[i],
-                },
-            );
         }
         if let (Some(o), Some(op)) = (object, &object_pose) {
-            let om = if ob.region { rule.object_region } else { om } + inf_o;
-            let lb = ob.lower_bound(&op.pos, o.bound_radius);
-            if lb - om < best_c {
-                let s = separation(&o.core, 0.0, op, &ob.core, ob.radius, &ob.core_pose);
-                offer(
-                    &mut best,
-                    &mut best_c,
-                    Closest {
-                        a: Party::Object,
-                        b: Party::Obstacle(k),
-                        separation: s,
-                        required: om,
-                    },
-                );
+            let required = if ob.region { rule.object_region } else { om } + inf_o;
+            let lb = ob.lower_bound(&op.pos, o.bound_radius) - required;
+            if lb < below {
+                queue.push((lb, required, Check::ObstacleObject(k)));
             }
         }
     }
-    // The held object against the arm.
     if let (Some(o), Some(op)) = (object, &object_pose) {
         for &i in &setup.object_bodies {
             let b = &bodies[i];
             let required = m + inf[i] + inf_o;
-            let lb = (gdata.centers[i] - op.pos).norm() - b.bound_radius - o.bound_radius;
-            if lb - required >= best_c {
-                continue;
+            let lb =
+                (gdata.centers[i] - op.pos).norm() - b.bound_radius - o.bound_radius - required;
+            if lb < below {
+                queue.push((lb, required, Check::ObjectBody(i)));
             }
-            let s = separation(&b.core, b.radius, &gdata.cores[i], &o.core, 0.0, op);
-            offer(
-                &mut best,
-                &mut best_c,
-                Closest {
-                    a: Party::Body(i),
-                    b: Party::Object,
-                    separation: s,
-                    required,
-                },
-            );
         }
     }
-    gdata.inflate = inf;
+    // The smallest bound first (usually the closest pair, which then prunes the rest), the
+    // pairs still below its clearance in ascending order after it; a stable sort keeps equal
+    // bounds in enumeration order.
+    let Some(head) = (0..queue.len()).min_by(|&a, &b| queue[a].0.total_cmp(&queue[b].0)) else {
+        gdata.queue = queue;
+        return None;
+    };
+    queue.swap(0, head);
+    let mut best: Option<Closest> = None;
+    let mut best_c = below;
+    let mut k = 0;
+    while k < queue.len() {
+        let (lb, required, check) = queue[k];
+        k += 1;
+        if lb >= best_c {
+            if k == 1 {
+                break;
+            }
+            continue;
+        }
+        // The largest signed distance that would still improve on the best clearance.
+        let cap = best_c + required;
+        let (a, b, separation) = match check {
+            Check::Table(i) => {
+                let b = &bodies[i];
+                let s = above_table(&b.core, b.radius, &gdata.cores[i], setup.table_z);
+                (Party::Body(i), Party::Table, Some(s))
+            }
+            Check::ObjectTable => {
+                let (Some(o), Some(op)) = (object, &object_pose) else {
+                    continue;
+                };
+                let s = above_table(&o.core, 0.0, op, setup.table_z);
+                (Party::Object, Party::Table, Some(s))
+            }
+            Check::Pair(k) => {
+                let (i, j) = setup.pairs[k];
+                let (bi, bj) = (&bodies[i], &bodies[j]);
+                let s = separation_within(
+                    &bi.core,
+                    bi.radius,
+                    &gdata.cores[i],
+                    &bj.core,
+                    bj.radius,
+                    &gdata.cores[j],
+                    cap,
+                );
+                (Party::Body(i), Party::Body(j), s)
+            }
+            Check::Obstacle(k, i) => {
+                let (b, ob) = (&bodies[i], &setup.obstacles[k]);
+                let s = separation_within(
+                    &b.core,
+                    b.radius,
+                    &gdata.cores[i],
+                    &ob.core,
+                    ob.radius,
+                    &ob.core_pose,
+                    cap,
+                );
+                (Party::Body(i), Party::Obstacle(k), s)
+            }
+            Check::ObstacleObject(k) => {
+                let (Some(o), Some(op)) = (object, &object_pose) else {
+                    continue;
+                };
+                let ob = &setup.obstacles[k];
+                let s =
+                    separation_within(&o.core, 0.0, op, &ob.core, ob.radius, &ob.core_pose, cap);
+                (Party::Object, Party::Obstacle(k), s)
+            }
+            Check::ObjectBody(i) => {
+                let (Some(o), Some(op)) = (object, &object_pose) else {
+                    continue;
+                };
+                let b = &bodies[i];
+                let s =
+                    separation_within(&b.core, b.radius, &gdata.cores[i], &o.core, 0.0, op, cap);
+                (Party::Body(i), Party::Object, s)
+            }
+        };
+        // Farther than the best clearance allows (GJK stopped early): not a candidate.
+        let Some(separation) = separation else {
+            continue;
+        };
+        let c = Closest {
+            a,
+            b,
+            separation,
+            required,
+        };
+        if c.clearance() < best_c {
+            best_c = c.clearance();
+            best = Some(c);
+            if first {
+                break;
+            }
+        }
+        if k == 1 {
+            // After the head: keep the pairs its clearance does not settle, in bound order.
+            let rest = &mut queue[1..];
+            let kept = partition_below(rest, best_c);
+            rest[..kept].sort_by(|a, b| a.0.total_cmp(&b.0));
+            queue.truncate(1 + kept);
+        }
+    }
+    gdata.queue = queue;
     best
+}
+
+/// Moves the entries whose bound is below `c` to the front, keeping their order; returns how
+/// many there are.
+fn partition_below(v: &mut [(f64, f64, Check)], c: f64) -> usize {
+    let mut n = 0;
+    for i in 0..v.len() {
+        if v[i].0 < c {
+            v.swap(n, i);
+            n += 1;
+        }
+    }
+    n
 }
 
 /// The frame of every body (its URDF `<collision><origin>`, base frame) at `q`, in body order.

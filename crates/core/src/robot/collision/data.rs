@@ -12,8 +12,8 @@ pub struct GeometryData {
     pub(crate) cores: Vec<Pose>,
     /// World position of every body's bounding-sphere centre.
     pub(crate) centers: Vec<Vec3>,
-    /// Lower bounds of the checked pairs' distances.
-    pub(crate) lbs: Vec<f64>,
+    /// The branch and bound's queue: (lower bound on the clearance, required distance, pair).
+    pub(crate) queue: Vec<(f64, f64, super::check::Check)>,
     /// Extra distance each body must keep, added to every pair's requirement (0 but while the
     /// swept check certifies an interval: how far the body can move on it).
     pub(crate) inflate: Vec<f64>,
@@ -28,7 +28,7 @@ impl GeometryData {
         Self {
             cores: vec![Pose::IDENTITY; n],
             centers: vec![Vec3::zeros(); n],
-            lbs: Vec::with_capacity(n * n / 2 + 1),
+            queue: Vec::with_capacity(n * n / 2 + 4 * n + 4),
             inflate: vec![0.0; n],
             inflate_object: 0.0,
         }

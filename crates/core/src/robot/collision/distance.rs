@@ -102,6 +102,28 @@ fn parry_geom<'a>(c: &'a Core, p: &Pose) -> (ParryGeom<'a>, PPose) {
 
 /// Signed distance between core `a` (rounded by `ra`, placed at `pa`) and core `b`.
 pub(crate) fn separation(a: &Core, ra: f64, pa: &Pose, b: &Core, rb: f64, pb: &Pose) -> Separation {
+    // Without a cap every query measures; the fallback is never taken.
+    separation_within(a, ra, pa, b, rb, pb, f64::INFINITY).unwrap_or(Separation {
+        distance: f64::INFINITY,
+        point_a: arr(pv(&pa.pos)),
+        point_b: arr(pv(&pb.pos)),
+    })
+}
+
+/// [`separation`] when the signed distance may be at most `cap`, `None` when it is certainly
+/// larger. GJK stops as soon as a support plane proves the cores farther apart than
+/// `cap + ra + rb` (or than 0, when that is negative), instead of converging to the exact
+/// distance: a pair the branch and bound cannot use costs a few support points. A measured
+/// separation is the same, bit for bit, as without the cap.
+pub(crate) fn separation_within(
+    a: &Core,
+    ra: f64,
+    pa: &Pose,
+    b: &Core,
+    rb: f64,
+    pb: &Pose,
+    cap: f64,
+) -> Option<Separation> {
     if let (Some(sa), Some(sb)) = (ends(a, pa), ends(b, pb)) {
         let (la, lb) = query::details::closest_points_segment_segment_with_locations_nD(
             (&sa.0, &sa.1),
@@ -110,30 +132,38 @@ pub(crate) fn separation(a: &Core, ra: f64, pa: &Pose, b: &Core, rb: f64, pb: &P
         let seg_a = Segment::new(sa.0, sa.1);
         let seg_b = Segment::new(sb.0, sb.1);
         let (qa, qb) = (seg_a.point_at(&la), seg_b.point_at(&lb));
-        return rounded(qa, qb, (qb - qa).length(), ra, rb);
+        return Some(rounded(qa, qb, (qb - qa).length(), ra, rb));
     }
     let (a_geom, posa) = parry_geom(a, pa);
     let (b_geom, posb) = parry_geom(b, pb);
     let (ga, gb) = (a_geom.shape(), b_geom.shape());
-    match query::closest_points(&posa, ga, &posb, gb, f64::MAX) {
-        Ok(ClosestPoints::WithinMargin(p, q)) => rounded(p, q, (q - p).length(), ra, rb),
-        _ => match query::contact(&posa, ga, &posb, gb, 0.0) {
-            Ok(Some(c)) => Separation {
-                distance: c.dist.min(0.0) - ra - rb,
-                point_a: arr(c.point1 - c.normal1 * ra),
-                point_b: arr(c.point2 + c.normal1 * rb),
-            },
-            // Touching exactly (GJK reports an intersection, EPA no depth).
-            _ => {
-                let p = pv(&pa.pos);
-                Separation {
-                    distance: -ra - rb,
-                    point_a: arr(p),
-                    point_b: arr(p),
+    let max_core = if cap.is_finite() {
+        (cap + ra + rb).max(0.0)
+    } else {
+        f64::MAX
+    };
+    Some(
+        match query::closest_points(&posa, ga, &posb, gb, max_core) {
+            Ok(ClosestPoints::WithinMargin(p, q)) => rounded(p, q, (q - p).length(), ra, rb),
+            Ok(ClosestPoints::Disjoint) if max_core < f64::MAX => return None,
+            _ => match query::contact(&posa, ga, &posb, gb, 0.0) {
+                Ok(Some(c)) => Separation {
+                    distance: c.dist.min(0.0) - ra - rb,
+                    point_a: arr(c.point1 - c.normal1 * ra),
+                    point_b: arr(c.point2 + c.normal1 * rb),
+                },
+                // Touching exactly (GJK reports an intersection, EPA no depth).
+                _ => {
+                    let p = pv(&pa.pos);
+                    Separation {
+                        distance: -ra - rb,
+                        point_a: arr(p),
+                        point_b: arr(p),
+                    }
                 }
-            }
+            },
         },
-    }
+    )
 }
 
 /// The height above the plane `z = table_z` of the lowest of `points` (base frame), rounded by

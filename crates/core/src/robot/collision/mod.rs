@@ -27,7 +27,7 @@ use serde::Serialize;
 pub use allowed::{AllowedPairs, DisabledPair, DisabledReason, SAMPLES as ALLOWED_SAMPLES};
 pub use body::{Body, Geometry, HullTriangles};
 pub use check::{
-    Closest, CollisionSetup, FrameRule, HeldObject, PairDistance, Party, all_distances,
+    Closest, CollisionSetup, FrameRule, HeldObject, PairDistance, Party, all_distances, any_below,
     body_frames, closest, closest_below, place, place_after_fk,
 };
 pub use data::GeometryData;

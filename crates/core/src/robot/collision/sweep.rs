@@ -12,7 +12,7 @@
 //! cannot touch on the sub-interval; otherwise it is halved, so a collision between two
 //! waypoints cannot be missed, and no fixed sub-sampling is involved.
 
-use super::check::{Closest, FrameRule, HeldObject, closest, closest_below, place};
+use super::check::{Closest, FrameRule, HeldObject, any_below, closest, place};
 use super::{CollisionSetup, GeometryData, GeometryModel};
 use crate::math::spline::JointSpline;
 use crate::robot::model::JointKind;
@@ -275,23 +275,27 @@ pub fn sweep_segment(
         let object_centre = object.map(|o| data.tcp.mul(&o.tcp_from_core).pos);
         radii.inflate(data, gdata, object_centre, &scratch.e);
         // A decision query: is any inflated clearance not positive?
-        let violated = closest_below(geometry, setup, object, rule, data, gdata, CERTIFY_EPS);
+        let violated = any_below(geometry, setup, object, rule, data, gdata, CERTIFY_EPS);
         gdata.inflate.iter_mut().for_each(|x| *x = 0.0);
         gdata.inflate_object = 0.0;
         if violated.is_none() {
             continue;
         }
-        let Some(w) = closest(geometry, setup, object, rule, data, gdata) else {
-            continue;
-        };
-        if w.clearance() < 0.0 {
-            return (Some(SweptContact { s: s0, closest: w }), evaluated);
+        // A contact at s0 (another decision query), reported by its closest pair.
+        if any_below(geometry, setup, object, rule, data, gdata, 0.0).is_some() {
+            let w = closest(geometry, setup, object, rule, data, gdata);
+            if let Some(w) = w {
+                return (Some(SweptContact { s: s0, closest: w }), evaluated);
+            }
         }
         if depth >= MAX_DEPTH {
             // Within a fraction of a micrometre of touching (the time of first contact, as
             // conservative advancement converges to it): go on past it, where a penetration
             // is found; a graze that never penetrates is reported as this touch.
-            tentative.get_or_insert(SweptContact { s: s0, closest: w });
+            if tentative.is_none() {
+                tentative = closest(geometry, setup, object, rule, data, gdata)
+                    .map(|w| SweptContact { s: s0, closest: w });
+            }
             continue;
         }
         let mid = 0.5 * (s0 + s1);
