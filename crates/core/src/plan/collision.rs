@@ -22,7 +22,7 @@ use super::candidate::{CollisionTrace, CollisionWitness};
 use super::settings::Settings;
 use crate::math::Pose;
 use crate::math::spline::JointSpline;
-use crate::robot::collision::sweep::{SweepRadii, SweepScratch, sweep_segment};
+use crate::robot::collision::sweep::{SegmentStart, SweepRadii, SweepScratch, sweep_segment};
 use crate::robot::collision::{
     Closest, CollisionSetup, FrameRule, GeometryData, GeometryModel, HeldObject, Party, any_below,
     closest, place, place_after_fk,
@@ -411,7 +411,10 @@ impl CollisionContext {
                     data,
                     &mut probe.gdata,
                     scratch,
-                    Some(c.clearance()),
+                    Some(SegmentStart {
+                        q,
+                        clearance: c.clearance(),
+                    }),
                 );
                 tr.swept_evaluations.push(n);
                 if let Some(h) = hit

@@ -166,8 +166,17 @@ impl Gmm {
     /// [`Self::padded_components`]; entries past K are `−∞`).
     /// Components are evaluated in blocks of [`BLOCK`] from a component-minor copy of the
     /// parameters, so the Mahalanobis products vectorise.
+    ///
+    /// Compiled for AVX as well and chosen at run time where the CPU has it (four lanes
+    /// instead of SSE2's two; the same IEEE operations, so the same bits: no FMA contraction).
     #[inline]
     pub(crate) fn component_log_probs(&self, x: &Row, out: &mut [f64]) {
+        component_log_probs(self, x, out);
+    }
+
+    /// The body of [`Self::component_log_probs`].
+    #[inline(always)]
+    fn component_log_probs_body(&self, x: &Row, out: &mut [f64]) {
         let soa = &self.soa;
         debug_assert_eq!(out.len(), self.padded_components());
         if soa.paired {
@@ -208,7 +217,7 @@ impl Gmm {
     /// [`Self::component_log_probs`] for a mirror-paired mixture: base `c` and mirror `K/2 + c`
     /// share `M_p d_p`. Mirror of `(μ, M = L⁻¹)` is `(Dμ, DMD)`, so its term is
     /// `‖M [x_p − μ_p; −(x_q + μ_q)]‖²`.
-    #[inline]
+    #[inline(always)]
     fn paired_log_probs(&self, x: &Row, out: &mut [f64]) {
         let soa = &self.soa;
         let half = soa.blocks * BLOCK;
@@ -313,6 +322,12 @@ impl Gmm {
         let q = quat::canonical_w_positive(q);
         self.log_likelihood_row(&[x[0], x[1], x[2], q[0], q[1], q[2], q[3]])
     }
+}
+
+/// [`Gmm::component_log_probs`], compiled for the baseline and for AVX.
+#[multiversion::multiversion(targets("x86_64+avx"))]
+fn component_log_probs(gmm: &Gmm, x: &Row, out: &mut [f64]) {
+    gmm.component_log_probs_body(x, out);
 }
 
 /// True when the second half of the mixture is exactly the quaternion mirror of the first

@@ -86,9 +86,44 @@ pub struct CollisionSetup {
     pub obstacle_margin: f64,
     /// Bodies checked against the obstacles: every body that moves.
     pub obstacle_bodies: Vec<usize>,
+    /// A box around every obstacle (each core's box in the base frame grown by its rounding
+    /// radius): a body farther from it than a query cares about skips every obstacle.
+    pub(crate) obstacle_box: Option<(Vec3, Vec3)>,
 }
 
 impl CollisionSetup {
+    /// The largest sum of the two parties' extra requirements (`inflate` per body,
+    /// `inflate_object` for the held object, 0 for the table and the obstacles) over every
+    /// checked pair: when the smallest clearance exceeds it, no inflated pair can violate.
+    pub(crate) fn largest_inflation(
+        &self,
+        inflate: &[f64],
+        inflate_object: Option<f64>,
+        object_table: bool,
+    ) -> f64 {
+        let mut t = 0.0_f64;
+        for &(i, j) in &self.pairs {
+            t = t.max(inflate[i] + inflate[j]);
+        }
+        for &i in &self.table_bodies {
+            t = t.max(inflate[i]);
+        }
+        if !self.obstacles.is_empty() {
+            for &i in &self.obstacle_bodies {
+                t = t.max(inflate[i]);
+            }
+        }
+        if let Some(o) = inflate_object {
+            if object_table || !self.obstacles.is_empty() {
+                t = t.max(o);
+            }
+            for &i in &self.object_bodies {
+                t = t.max(inflate[i] + o);
+            }
+        }
+        t
+    }
+
     /// The setup for `model` and its `geometry`: the link pairs `checked` (link indices; the
     /// geometry's [`GeometryModel::allowed_collisions`] unless the settings replace them)
     /// expanded to body pairs.
@@ -135,6 +170,7 @@ impl CollisionSetup {
             self_margin,
             table_margin,
             obstacles: Vec::new(),
+            obstacle_box: None,
             obstacle_margin: 0.0,
             obstacle_bodies: (0..bodies.len())
                 .filter(|&i| bodies[i].after_joint.is_some())
@@ -144,6 +180,10 @@ impl CollisionSetup {
 
     /// This setup with `obstacles`, each kept `margin` from.
     pub fn with_obstacles(mut self, obstacles: Vec<super::Obstacle>, margin: f64) -> Self {
+        self.obstacle_box = obstacles
+            .iter()
+            .map(|o| o.world_box())
+            .reduce(|a, b| (a.0.inf(&b.0), a.1.sup(&b.1)));
         self.obstacles = obstacles;
         self.obstacle_margin = margin;
         self
@@ -310,7 +350,11 @@ pub(crate) enum Check {
 /// Branch and bound over every checked pair: a lower bound on each pair's clearance (bounding
 /// spheres, an obstacle's box, the table's support), then the exact queries in ascending order
 /// of bound until the next bound is not below the best clearance found (or, with `first`, until
-/// the first clearance below `below`). Ties keep the pair enumerated first.
+/// the first clearance below `below`). Without a finite `below` the robot's own pairs, the
+/// table and the held object are bounded first and the one of smallest bound is measured, so
+/// that the obstacles are bounded against a finite clearance: a body far from every obstacle
+/// then costs one box test. The result is the smallest clearance (of the pairs below
+/// `below`); among exactly equal clearances, the pair measured first.
 #[allow(clippy::too_many_arguments)]
 fn search(
     geometry: &GeometryModel,
@@ -323,11 +367,91 @@ fn search(
     first: bool,
 ) -> Option<Closest> {
     let bodies = &geometry.bodies;
-    // Per-body extra requirements (the swept check's motion bounds; 0 otherwise).
     let mut queue = std::mem::take(&mut gdata.queue);
     queue.clear();
-    let inf = &gdata.inflate;
-    let inf_o = gdata.inflate_object;
+    let mut near = std::mem::take(&mut gdata.near);
+    let g: &GeometryData = gdata;
+    // Per-body extra requirements (the swept check's motion bounds; 0 otherwise).
+    let inf = &g.inflate;
+    let inf_o = g.inflate_object;
+    let object_pose = object.map(|o| data.tcp.mul(&o.tcp_from_core));
+    let held = object.zip(object_pose.as_ref());
+    // The exact query of one pair, `None` when its signed distance certainly exceeds `cap`.
+    let measure = |check: Check, cap: f64| -> Option<(Party, Party, Separation)> {
+        Some(match check {
+            Check::Table(i) => {
+                let b = &bodies[i];
+                let s = above_table(&b.core, b.radius, &g.cores[i], setup.table_z);
+                (Party::Body(i), Party::Table, s)
+            }
+            Check::ObjectTable => {
+                let (o, op) = held?;
+                (
+                    Party::Object,
+                    Party::Table,
+                    above_table(&o.core, 0.0, op, setup.table_z),
+                )
+            }
+            Check::Pair(k) => {
+                let (i, j) = setup.pairs[k];
+                let (bi, bj) = (&bodies[i], &bodies[j]);
+                let s = separation_within(
+                    &bi.core,
+                    bi.radius,
+                    &g.cores[i],
+                    &bj.core,
+                    bj.radius,
+                    &g.cores[j],
+                    cap,
+                )?;
+                (Party::Body(i), Party::Body(j), s)
+            }
+            Check::Obstacle(k, i) => {
+                let (b, ob) = (&bodies[i], &setup.obstacles[k]);
+                let s = separation_within(
+                    &b.core,
+                    b.radius,
+                    &g.cores[i],
+                    &ob.core,
+                    ob.radius,
+                    &ob.core_pose,
+                    cap,
+                )?;
+                (Party::Body(i), Party::Obstacle(k), s)
+            }
+            Check::ObstacleObject(k) => {
+                let (o, op) = held?;
+                let ob = &setup.obstacles[k];
+                let s =
+                    separation_within(&o.core, 0.0, op, &ob.core, ob.radius, &ob.core_pose, cap)?;
+                (Party::Object, Party::Obstacle(k), s)
+            }
+            Check::ObjectBody(i) => {
+                let (o, op) = held?;
+                let b = &bodies[i];
+                let s = separation_within(&b.core, b.radius, &g.cores[i], &o.core, 0.0, op, cap)?;
+                (Party::Body(i), Party::Object, s)
+            }
+        })
+    };
+    let mut best: Option<Closest> = None;
+    let mut best_c = below;
+    // Measures `check` and keeps it when it improves on the best clearance.
+    let offer = |check: Check, required: f64, best: &mut Option<Closest>, best_c: &mut f64| {
+        // The largest signed distance that would still improve on the best clearance.
+        if let Some((a, b, separation)) = measure(check, *best_c + required) {
+            let c = Closest {
+                a,
+                b,
+                separation,
+                required,
+            };
+            if c.clearance() < *best_c {
+                *best_c = c.clearance();
+                *best = Some(c);
+            }
+        }
+    };
     for &i in &setup.table_bodies {
         let b = &bodies[i];
         let required = if b.tool {
@@ -335,15 +459,12 @@ fn search(
         } else {
             setup.table_margin
         } + inf[i];
-        let lb = gdata.centers[i].z - b.bound_radius - setup.table_z - required;
+        let lb = g.centers[i].z - b.bound_radius - setup.table_z - required;
         if lb < below {
             queue.push((lb, required, Check::Table(i)));
         }
     }
-    let object_pose = object.map(|o| data.tcp.mul(&o.tcp_from_core));
-    if let (Some(o), Some(op), Some(required)) =
-        (object, &object_pose, rule.object_table.map(|r| r + inf_o))
-    {
+    if let (Some((o, op)), Some(required)) = (held, rule.object_table.map(|r| r + inf_o)) {
         let lb = op.pos.z - o.bound_radius - setup.table_z - required;
         if lb < below {
             queue.push((lb, required, Check::ObjectTable));
@@ -352,146 +473,118 @@ fn search(
     let m = setup.self_margin;
     for (k, &(i, j)) in setup.pairs.iter().enumerate() {
         let required = m + inf[i] + inf[j];
-        let lb = lower_bound(bodies, gdata, i, j) - required;
+        let lb = lower_bound(bodies, g, i, j) - required;
         if lb < below {
             queue.push((lb, required, Check::Pair(k)));
         }
     }
-    let om = setup.obstacle_margin;
-    for (k, ob) in setup.obstacles.iter().enumerate() {
-        for &i in &setup.obstacle_bodies {
-            let required = om + inf[i];
-            let lb = ob.lower_bound(&gdata.centers[i], bodies[i].bound_radius) - required;
-            if lb < below {
-                queue.push((lb, required, Check::Obstacle(k, i)));
-            }
-        }
-        if let (Some(o), Some(op)) = (object, &object_pose) {
-            let required = if ob.region { rule.object_region } else { om } + inf_o;
-            let lb = ob.lower_bound(&op.pos, o.bound_radius) - required;
-            if lb < below {
-                queue.push((lb, required, Check::ObstacleObject(k)));
-            }
-        }
-    }
-    if let (Some(o), Some(op)) = (object, &object_pose) {
+    if let Some((o, op)) = held {
         for &i in &setup.object_bodies {
             let b = &bodies[i];
             let required = m + inf[i] + inf_o;
-            let lb =
-                (gdata.centers[i] - op.pos).norm() - b.bound_radius - o.bound_radius - required;
+            let lb = (g.centers[i] - op.pos).norm() - b.bound_radius - o.bound_radius - required;
             if lb < below {
                 queue.push((lb, required, Check::ObjectBody(i)));
+            }
+        }
+    }
+    // No finite bound yet: measure the most promising of these pairs first.
+    if !best_c.is_finite()
+        && !setup.obstacles.is_empty()
+        && let Some(h) = argmin_bound(&queue)
+    {
+        let (_, required, check) = queue.swap_remove(h);
+        offer(check, required, &mut best, &mut best_c);
+    }
+    let cut = best_c;
+    if first && best.is_some() {
+        return finish(gdata, queue, near, best);
+    }
+    let om = setup.obstacle_margin;
+    // Which parties are near enough to the obstacles' box to need a bound per obstacle.
+    near.clear();
+    near.resize(bodies.len(), true);
+    let mut object_near = true;
+    if let Some(bx) = &setup.obstacle_box {
+        for &i in &setup.obstacle_bodies {
+            let lb = super::obstacle::signed_box_distance(bx, &g.centers[i])
+                - bodies[i].bound_radius
+                - om
+                - inf[i];
+            near[i] = lb < cut;
+        }
+        if let Some((o, op)) = held {
+            // The least requirement any obstacle asks of the object.
+            let least = if setup.obstacles.iter().any(|ob| ob.region) {
+                om.min(rule.object_region)
+            } else {
+                om
+            };
+            object_near =
+                super::obstacle::signed_box_distance(bx, &op.pos) - o.bound_radius - least - inf_o
+                    < cut;
+        }
+    }
+    for (k, ob) in setup.obstacles.iter().enumerate() {
+        for &i in &setup.obstacle_bodies {
+            if !near[i] {
+                continue;
+            }
+            let required = om + inf[i];
+            let lb = ob.lower_bound(&g.centers[i], bodies[i].bound_radius) - required;
+            if lb < cut {
+                queue.push((lb, required, Check::Obstacle(k, i)));
+            }
+        }
+        if let (Some((o, op)), true) = (held, object_near) {
+            let required = if ob.region { rule.object_region } else { om } + inf_o;
+            let lb = ob.lower_bound(&op.pos, o.bound_radius) - required;
+            if lb < cut {
+                queue.push((lb, required, Check::ObstacleObject(k)));
             }
         }
     }
     // The smallest bound first (usually the closest pair, which then prunes the rest), the
     // pairs still below its clearance in ascending order after it; a stable sort keeps equal
     // bounds in enumeration order.
-    let Some(head) = (0..queue.len()).min_by(|&a, &b| queue[a].0.total_cmp(&queue[b].0)) else {
-        gdata.queue = queue;
-        return None;
-    };
-    queue.swap(0, head);
-    let mut best: Option<Closest> = None;
-    let mut best_c = below;
-    let mut k = 0;
-    while k < queue.len() {
-        let (lb, required, check) = queue[k];
-        k += 1;
-        if lb >= best_c {
-            if k == 1 {
-                break;
+    if let Some(h) = argmin_bound(&queue) {
+        queue.swap(0, h);
+        let (lb, required, check) = queue[0];
+        if lb < best_c {
+            offer(check, required, &mut best, &mut best_c);
+            if !(first && best.is_some()) {
+                let rest = &mut queue[1..];
+                let kept = partition_below(rest, best_c);
+                rest[..kept].sort_by(|a, b| a.0.total_cmp(&b.0));
+                for &(lb, required, check) in &rest[..kept] {
+                    if lb >= best_c {
+                        break;
+                    }
+                    offer(check, required, &mut best, &mut best_c);
+                    if first && best.is_some() {
+                        break;
+                    }
+                }
             }
-            continue;
-        }
-        // The largest signed distance that would still improve on the best clearance.
-        let cap = best_c + required;
-        let (a, b, separation) = match check {
-            Check::Table(i) => {
-                let b = &bodies[i];
-                let s = above_table(&b.core, b.radius, &gdata.cores[i], setup.table_z);
-                (Party::Body(i), Party::Table, Some(s))
-            }
-            Check::ObjectTable => {
-                let (Some(o), Some(op)) = (object, &object_pose) else {
-                    continue;
-                };
-                let s = above_table(&o.core, 0.0, op, setup.table_z);
-                (Party::Object, Party::Table, Some(s))
-            }
-            Check::Pair(k) => {
-                let (i, j) = setup.pairs[k];
-                let (bi, bj) = (&bodies[i], &bodies[j]);
-                let s = separation_within(
-                    &bi.core,
-                    bi.radius,
-                    &gdata.cores[i],
-                    &bj.core,
-                    bj.radius,
-                    &gdata.cores[j],
-                    cap,
-                );
-                (Party::Body(i), Party::Body(j), s)
-            }
-            Check::Obstacle(k, i) => {
-                let (b, ob) = (&bodies[i], &setup.obstacles[k]);
-                let s = separation_within(
-                    &b.core,
-                    b.radius,
-                    &gdata.cores[i],
-                    &ob.core,
-                    ob.radius,
-                    &ob.core_pose,
-                    cap,
-                );
-                (Party::Body(i), Party::Obstacle(k), s)
-            }
-            Check::ObstacleObject(k) => {
-                let (Some(o), Some(op)) = (object, &object_pose) else {
-                    continue;
-                };
-                let ob = &setup.obstacles[k];
-                let s =
-                    separation_within(&o.core, 0.0, op, &ob.core, ob.radius, &ob.core_pose, cap);
-                (Party::Object, Party::Obstacle(k), s)
-            }
-            Check::ObjectBody(i) => {
-                let (Some(o), Some(op)) = (object, &object_pose) else {
-                    continue;
-                };
-                let b = &bodies[i];
-                let s =
-                    separation_within(&b.core, b.radius, &gdata.cores[i], &o.core, 0.0, op, cap);
-                (Party::Body(i), Party::Object, s)
-            }
-        };
-        // Farther than the best clearance allows (GJK stopped early): not a candidate.
-        let Some(separation) = separation else {
-            continue;
-        };
-        let c = Closest {
-            a,
-            b,
-            separation,
-            required,
-        };
-        if c.clearance() < best_c {
-            best_c = c.clearance();
-            best = Some(c);
-            if first {
-                break;
-            }
-        }
-        if k == 1 {
-            // After the head: keep the pairs its clearance does not settle, in bound order.
-            let rest = &mut queue[1..];
-            let kept = partition_below(rest, best_c);
-            rest[..kept].sort_by(|a, b| a.0.total_cmp(&b.0));
-            queue.truncate(1 + kept);
         }
     }
+    finish(gdata, queue, near, best)
+}
+
+/// The entry of the smallest bound (the first of equal ones).
+fn argmin_bound(queue: &[(f64, f64, Check)]) -> Option<usize> {
+    (0..queue.len()).min_by(|&a, &b| queue[a].0.total_cmp(&queue[b].0))
+}
+
+/// Returns the scratch buffers to `gdata`, and `best`.
+fn finish(
+    gdata: &mut GeometryData,
+    queue: Vec<(f64, f64, Check)>,
+    near: Vec<bool>,
+    best: Option<Closest>,
+) -> Option<Closest> {
     gdata.queue = queue;
+    gdata.near = near;
     best
 }
 
@@ -580,4 +673,217 @@ pub fn all_distances(
     }
     out.sort_by(|x, y| x.separation.distance.total_cmp(&y.separation.distance));
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt as _, SeedableRng as _};
+
+    use super::*;
+    use crate::robot::collision::{Geometry, MeshSearch, Obstacle};
+
+    /// Every checked pair's clearance, measured without bounds or caps (the specification the
+    /// branch and bound must reproduce).
+    fn brute_force(
+        geometry: &GeometryModel,
+        setup: &CollisionSetup,
+        object: Option<&HeldObject>,
+        rule: &FrameRule,
+        data: &Data,
+        gdata: &GeometryData,
+    ) -> Vec<f64> {
+        let b = &geometry.bodies;
+        let (inf, inf_o) = (&gdata.inflate, gdata.inflate_object);
+        let mut out = Vec::new();
+        for &i in &setup.table_bodies {
+            let req = if b[i].tool {
+                rule.tool_table
+            } else {
+                setup.table_margin
+            } + inf[i];
+            let s = above_table(&b[i].core, b[i].radius, &gdata.cores[i], setup.table_z);
+            out.push(s.distance - req);
+        }
+        let op = object.map(|o| data.tcp.mul(&o.tcp_from_core));
+        if let (Some(o), Some(op), Some(r)) = (object, &op, rule.object_table) {
+            out.push(above_table(&o.core, 0.0, op, setup.table_z).distance - r - inf_o);
+        }
+        for &(i, j) in &setup.pairs {
+            let s = pair_separation(b, gdata, i, j);
+            out.push(s.distance - setup.self_margin - inf[i] - inf[j]);
+        }
+        for ob in &setup.obstacles {
+            for &i in &setup.obstacle_bodies {
+                let s = separation(
+                    &b[i].core,
+                    b[i].radius,
+                    &gdata.cores[i],
+                    &ob.core,
+                    ob.radius,
+                    &ob.core_pose,
+                );
+                out.push(s.distance - setup.obstacle_margin - inf[i]);
+            }
+            if let (Some(o), Some(op)) = (object, &op) {
+                let req = if ob.region {
+                    rule.object_region
+                } else {
+                    setup.obstacle_margin
+                };
+                let s = separation(&o.core, 0.0, op, &ob.core, ob.radius, &ob.core_pose);
+                out.push(s.distance - req - inf_o);
+            }
+        }
+        if let (Some(o), Some(op)) = (object, &op) {
+            for &i in &setup.object_bodies {
+                let s = separation(&b[i].core, b[i].radius, &gdata.cores[i], &o.core, 0.0, op);
+                out.push(s.distance - setup.self_margin - inf[i] - inf_o);
+            }
+        }
+        out
+    }
+
+    /// `closest` is the exact minimum over every pair, `closest_below` and `any_below` agree
+    /// with it at any threshold, with and without the swept check's inflation, on random
+    /// configurations of the RM75 among a board, a block, a post (one of the target region's
+    /// own) and a held cylinder; the capped GJK returns either the uncapped distance bit for bit
+    /// or a distance it certifies beyond the cap.
+    #[test]
+    fn the_branch_and_bound_finds_the_brute_force_minimum() {
+        let urdf = include_str!("../../../../../assets/robots/rm75.urdf");
+        let opts = crate::robot::ModelOptions {
+            tip: Some("link_7".into()),
+            ..Default::default()
+        };
+        let model = crate::robot::model_from_urdf_str(urdf, "rm75", &opts).unwrap();
+        let geometry = GeometryModel::from_urdf_str(urdf, &model, &MeshSearch::default()).unwrap();
+        let at =
+            |x: f64, y: f64, z: f64| Pose::new(crate::math::Mat3::identity(), Vec3::new(x, y, z));
+        let tilted = Pose::new(
+            *nalgebra::Rotation3::from_euler_angles(0.3, -0.2, 0.9).matrix(),
+            Vec3::new(0.25, -0.3, 0.25),
+        );
+        let obstacles = vec![
+            Obstacle::new(
+                "board",
+                Geometry::Box {
+                    size: [0.3, 0.01, 0.3],
+                },
+                at(0.4, 0.0, 0.3),
+                None,
+            )
+            .unwrap(),
+            Obstacle::new(
+                "block",
+                Geometry::Box {
+                    size: [0.1, 0.2, 0.15],
+                },
+                tilted,
+                None,
+            )
+            .unwrap(),
+            Obstacle::new(
+                "post",
+                Geometry::Cylinder {
+                    radius: 0.03,
+                    length: 0.4,
+                },
+                at(0.3, 0.3, 0.2),
+                None,
+            )
+            .unwrap()
+            .in_region(true),
+        ];
+        let checked = geometry.allowed_collisions().checked_links().to_vec();
+        let setup = CollisionSetup::new(&model, &geometry, &checked, 0.0, 0.005, 0.01)
+            .with_obstacles(obstacles, 0.01);
+        let held = HeldObject::cylinder(0.04, 0.1, at(0.0, 0.0, 0.05));
+        let rule = FrameRule {
+            tool_table: 0.01,
+            object_table: Some(0.01),
+            object_region: -0.002,
+        };
+        let mut data = Data::new(&model);
+        let mut gdata = GeometryData::new(&geometry);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mid = [0.0, 0.6, 0.0, 1.2, 0.0, 0.8, 0.0];
+        let mut capped = 0;
+        for case in 0..400 {
+            let q: Vec<f64> = mid
+                .iter()
+                .map(|m| m + rng.random_range(-1.2..1.2))
+                .collect();
+            place(&model, &geometry, &mut data, &mut gdata, &q);
+            let object = (case % 2 == 0).then_some(&held);
+            // Half the cases with per-body inflation, as the swept check sets it.
+            for v in &mut gdata.inflate {
+                *v = if case % 4 < 2 {
+                    rng.random_range(0.0..0.03)
+                } else {
+                    0.0
+                };
+            }
+            gdata.inflate_object = if case % 4 < 2 { 0.02 } else { 0.0 };
+            let all = brute_force(&geometry, &setup, object, &rule, &data, &gdata);
+            let min = all.iter().copied().fold(f64::INFINITY, f64::min);
+            let c = closest(&geometry, &setup, object, &rule, &data, &mut gdata).unwrap();
+            // The brute force adds the requirements in another order: equal up to rounding.
+            let same = |a: f64, b: f64| (a - b).abs() <= 1e-12;
+            assert!(
+                same(c.clearance(), min),
+                "case {case}: {} vs {min}",
+                c.clearance()
+            );
+            for below in [-0.02, 0.0, 1e-9, 0.01, 0.05, 0.2] {
+                if same(min, below) {
+                    continue;
+                }
+                let cb = closest_below(&geometry, &setup, object, &rule, &data, &mut gdata, below);
+                let ab = any_below(&geometry, &setup, object, &rule, &data, &mut gdata, below);
+                assert_eq!(cb.is_some(), min < below, "case {case} below {below}");
+                assert_eq!(ab.is_some(), min < below, "case {case} below {below}");
+                if let Some(cb) = cb {
+                    assert!(same(cb.clearance(), min));
+                }
+                if let Some(ab) = ab {
+                    assert!(ab.clearance() < below);
+                    assert!(
+                        all.iter().any(|&v| same(v, ab.clearance())),
+                        "a real pair's clearance"
+                    );
+                }
+            }
+            // The capped query itself, on the obstacles.
+            let b = &geometry.bodies;
+            for ob in &setup.obstacles {
+                for &i in &setup.obstacle_bodies {
+                    let full = separation(
+                        &b[i].core,
+                        b[i].radius,
+                        &gdata.cores[i],
+                        &ob.core,
+                        ob.radius,
+                        &ob.core_pose,
+                    );
+                    let cap = rng.random_range(-0.05..0.3);
+                    match separation_within(
+                        &b[i].core,
+                        b[i].radius,
+                        &gdata.cores[i],
+                        &ob.core,
+                        ob.radius,
+                        &ob.core_pose,
+                        cap,
+                    ) {
+                        Some(s) => assert_eq!(s, full),
+                        None => {
+                            capped += 1;
+                            assert!(full.distance > cap, "{} <= cap {cap}", full.distance);
+                        }
+                    }
+                }
+            }
+        }
+        assert!(capped > 100, "the cap stopped only {capped} queries");
+    }
 }

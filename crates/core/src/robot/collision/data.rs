@@ -14,6 +14,8 @@ pub struct GeometryData {
     pub(crate) centers: Vec<Vec3>,
     /// The branch and bound's queue: (lower bound on the clearance, required distance, pair).
     pub(crate) queue: Vec<(f64, f64, super::check::Check)>,
+    /// Per body: near enough to the obstacles' box to be bounded against each obstacle.
+    pub(crate) near: Vec<bool>,
     /// Extra distance each body must keep, added to every pair's requirement (0 but while the
     /// swept check certifies an interval: how far the body can move on it).
     pub(crate) inflate: Vec<f64>,
@@ -29,6 +31,7 @@ impl GeometryData {
             cores: vec![Pose::IDENTITY; n],
             centers: vec![Vec3::zeros(); n],
             queue: Vec::with_capacity(n * n / 2 + 4 * n + 4),
+            near: vec![true; n],
             inflate: vec![0.0; n],
             inflate_object: 0.0,
         }

@@ -32,6 +32,29 @@ pub struct Obstacle {
     pub(crate) aabb: (Vec3, Vec3),
 }
 
+/// The signed distance from `p` to the box `(lo, hi)`: the distance outside, minus the depth
+/// to the nearest face inside. Any set within the box is at least this far from `p`, and a
+/// ball around `p` inside it leaves it by moving this far plus its radius.
+#[inline]
+pub(crate) fn signed_box_distance(b: &(Vec3, Vec3), p: &Vec3) -> f64 {
+    let (lo, hi) = b;
+    let q = Vec3::new(
+        p.x.clamp(lo.x, hi.x),
+        p.y.clamp(lo.y, hi.y),
+        p.z.clamp(lo.z, hi.z),
+    );
+    if q != *p {
+        return (p - q).norm();
+    }
+    let depth = (p.x - lo.x)
+        .min(hi.x - p.x)
+        .min(p.y - lo.y)
+        .min(hi.y - p.y)
+        .min(p.z - lo.z)
+        .min(hi.z - p.z);
+    -depth
+}
+
 /// The smallest box around `points` (min, max corners).
 fn corners<'a>(points: impl Iterator<Item = &'a parry3d_f64::math::Vector>) -> (Vec3, Vec3) {
     let mut lo = Vec3::repeat(f64::INFINITY);
@@ -117,18 +140,27 @@ impl Obstacle {
         }
     }
 
-    /// A lower bound on the distance from a sphere (world centre `c`, radius `r`) to this
-    /// obstacle: the distance from `c` to the core's bounding box, less both radii.
+    /// The core's box in the base frame, grown by the rounding radius: it holds the whole
+    /// obstacle.
+    pub(crate) fn world_box(&self) -> (Vec3, Vec3) {
+        let (lo, hi) = &self.aabb;
+        let c = self.core_pose.transform_point(&(0.5 * (lo + hi)));
+        let h = 0.5 * (hi - lo);
+        let r = &self.core_pose.rot;
+        let ext = Vec3::from_fn(|i, _| {
+            r[(i, 0)].abs() * h.x + r[(i, 1)].abs() * h.y + r[(i, 2)].abs() * h.z + self.radius
+        });
+        (c - ext, c + ext)
+    }
+
+    /// A lower bound on the signed distance from a sphere (world centre `c`, radius `r`) to
+    /// this obstacle: the signed distance from `c` to the core's bounding box, less both radii.
+    /// Signed, so that it bounds a penetration too: a centre inside the box at depth δ is
+    /// freed by moving it δ + r + the rounding radius.
     #[inline]
     pub(crate) fn lower_bound(&self, c: &Vec3, r: f64) -> f64 {
-        let p = self.core_pose.rot.transpose() * (c - self.core_pose.pos);
-        let (lo, hi) = &self.aabb;
-        let q = Vec3::new(
-            p.x.clamp(lo.x, hi.x),
-            p.y.clamp(lo.y, hi.y),
-            p.z.clamp(lo.z, hi.z),
-        );
-        (p - q).norm() - r - self.radius
+        let p = self.core_pose.rot.tr_mul(&(c - self.core_pose.pos));
+        signed_box_distance(&self.aabb, &p) - r - self.radius
     }
 
     /// An exact triangle-mesh obstacle (`convex: false`) of `triangles` (obstacle frame).

@@ -218,12 +218,24 @@ impl SweepScratch {
     }
 }
 
+/// What the caller already knows about a segment's first waypoint: its configuration, which
+/// `data` and `gdata` hold placed, and the smallest clearance there under the segment's rule
+/// (the waypoint check's).
+#[derive(Clone, Copy, Debug)]
+pub struct SegmentStart<'a> {
+    /// The configuration placed in `data` and `gdata`.
+    pub q: &'a [f64],
+    /// Its smallest clearance.
+    pub clearance: f64,
+}
+
 /// Checks segment `seg` of `path` under `rule` by conservative advancement, depth first, so
-/// the contact returned is the earliest found. `start_clearance`, when known, is the smallest
-/// clearance at the segment's first waypoint under `rule` (the waypoint check's): a segment
-/// whose every party moves less than half of it is certified without a query. Returns it (or `None`: the whole segment keeps
-/// every clearance) and the number of configurations evaluated. Leaves `data` and `gdata` at
-/// the last configuration evaluated.
+/// the contact returned is the earliest found. With `start` (the waypoint check's placement and
+/// clearance), a segment is certified without a query when no pair's parties can move together
+/// by as much as that clearance: first by the loose radius bound, then by the per-body bounds
+/// at the placed configuration, pair by pair; and the first configuration is not placed again.
+/// Returns the contact (or `None`: the whole segment keeps every clearance) and the number of
+/// configurations evaluated. Leaves `data` and `gdata` at the last configuration evaluated.
 #[allow(clippy::too_many_arguments)]
 pub fn sweep_segment(
     model: &Model,
@@ -237,12 +249,15 @@ pub fn sweep_segment(
     data: &mut Data,
     gdata: &mut GeometryData,
     scratch: &mut SweepScratch,
-    start_clearance: Option<f64>,
+    start: Option<SegmentStart<'_>>,
 ) -> (Option<SweptContact>, u32) {
     let h = path.duration(seg);
+    // Whether `data`/`gdata` hold the placement of the segment's first configuration.
+    let mut placed_start = false;
     // The whole segment at once from the clearance already known at its first waypoint: no
     // pair can close by more than twice the largest motion bound of any party.
-    if let Some(c) = start_clearance {
+    if let Some(st) = start {
+        let c = st.clearance;
         for (j, e) in scratch.e.iter_mut().enumerate() {
             *e = path.excursion(seg, j, 0.0, h);
         }
@@ -252,6 +267,27 @@ pub fn sweep_segment(
         }
         if c > 2.0 * worst {
             return (None, 1);
+        }
+        // The spline starts exactly at its knot (no continuous joint unwrapped there): the
+        // caller's placement is the first configuration's.
+        path.position(seg, 0.0, &mut scratch.q);
+        if scratch.q == st.q {
+            placed_start = true;
+            // Pair by pair with the tight per-body bounds at the placed configuration: every
+            // pair's clearance is at least `c`, so it keeps its inflated requirement when `c`
+            // exceeds the largest sum of its two parties' bounds.
+            let object_centre = object.map(|o| data.tcp.mul(&o.tcp_from_core).pos);
+            radii.inflate(data, gdata, object_centre, &scratch.e);
+            let t = setup.largest_inflation(
+                &gdata.inflate,
+                object.map(|_| gdata.inflate_object),
+                rule.object_table.is_some(),
+            );
+            gdata.inflate.iter_mut().for_each(|x| *x = 0.0);
+            gdata.inflate_object = 0.0;
+            if c - t >= CERTIFY_EPS {
+                return (None, 1);
+            }
         }
     }
     // Depth-first stack of (s0, s1, depth): at most MAX_DEPTH + 1 entries.
@@ -263,8 +299,10 @@ pub fn sweep_segment(
     while top > 0 {
         top -= 1;
         let (s0, s1, depth) = stack[top];
-        path.position(seg, s0, &mut scratch.q);
-        place(model, geometry, data, gdata, &scratch.q);
+        if !(placed_start && s0 == 0.0 && depth == 0) {
+            path.position(seg, s0, &mut scratch.q);
+            place(model, geometry, data, gdata, &scratch.q);
+        }
         evaluated += 1;
         // Certify [s0, s1] first: every pair keeps its requirement plus how far its parties
         // can move there (a static party: 0). Only an interval that is not certified needs the
@@ -468,7 +506,10 @@ mod tests {
                 &mut data,
                 &mut gdata,
                 &mut scratch,
-                Some(c0.clearance()),
+                Some(SegmentStart {
+                    q: &w[0],
+                    clearance: c0.clearance(),
+                }),
             );
             match hit {
                 None => {
