@@ -30,7 +30,7 @@ use super::candidate::{StageDetail, StageResult};
 use super::settings::{DynamicsSettings, Settings, TimingSettings};
 use super::stage::{Quantity, StageId};
 use crate::math::Pose;
-use crate::robot::dynamics::{Payload, rnea};
+use crate::robot::dynamics::{Payload, last_body, rnea_with_last};
 use crate::robot::{Data, JointKind, Model};
 use crate::scene::Scene;
 use crate::scene::Shape;
@@ -271,15 +271,17 @@ impl DynamicsContext {
             .is_some_and(|l| l.limits.iter().any(Option::is_some));
         if self.has_inertia && torque_limited {
             let payload = self.object.map(|p| p.moved(tcp_from_object));
+            // The held object joins the last body once for the whole trajectory.
+            let last = last_body(model, payload.as_ref());
             tr.torque = vec![vec![0.0; model.dof()]; joints.len()];
             for (k, q) in joints.iter().enumerate() {
-                rnea(
+                rnea_with_last(
                     model,
                     data,
                     q,
                     &tr.velocity[k],
                     &tr.acceleration[k],
-                    payload.as_ref(),
+                    &last,
                     &mut tr.torque[k],
                 );
             }

@@ -37,7 +37,8 @@ use serde::{Deserialize, Serialize};
 
 use super::stage::Quantity;
 use crate::math::spline::JointSpline;
-use crate::robot::dynamics::{Payload, rnea};
+use crate::robot::dynamics::{BodyInertia, Payload, last_body, rnea_after_fk};
+use crate::robot::fk;
 use crate::robot::{Data, Model};
 
 /// Per-joint limits (already multiplied by their factors; `None`: not limited).
@@ -235,11 +236,13 @@ impl Torques {
         q: &[f64],
         dq: &[f64],
         ddq: &[f64],
-        payload: Option<&Payload>,
+        last: &BodyInertia,
     ) {
-        rnea(model, data, q, &self.zero, &self.zero, payload, &mut self.c);
-        rnea(model, data, q, &self.zero, dq, payload, &mut self.a);
-        rnea(model, data, q, dq, ddq, payload, &mut self.b);
+        // One FK for the three (the same configuration).
+        fk(model, data, q);
+        rnea_after_fk(model, data, &self.zero, &self.zero, last, &mut self.c);
+        rnea_after_fk(model, data, &self.zero, dq, last, &mut self.a);
+        rnea_after_fk(model, data, dq, ddq, last, &mut self.b);
         for j in 0..q.len() {
             self.a[j] -= self.c[j];
             self.b[j] -= self.c[j];
@@ -306,6 +309,7 @@ pub fn retime(
     let (mut q, mut dq, mut ddq) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
     let mut jk = vec![0.0; dof];
     let mut tq = Torques::new(dof);
+    let last = last_body(model, payload);
     let mut points = vec![Point::default(); n];
     let mut bottleneck: Option<Bottleneck> = None;
     let mut note = |quantity: Quantity, j: usize, s: f64, k: f64| {
@@ -344,7 +348,7 @@ pub fn retime(
             }
         }
         if torque {
-            tq.at(model, data, &q, &dq, &ddq, payload);
+            tq.at(model, data, &q, &dq, &ddq, &last);
             for j in 0..dof {
                 let Some(t) = limits.effort[j] else { continue };
                 if tq.c[j].abs() > t {
@@ -656,6 +660,7 @@ fn smooth_scale(
     );
     let mut tau = vec![0.0; dof];
     let mut g = vec![0.0; dof];
+    let last = last_body(model, payload);
     let zero = vec![0.0; dof];
     let mut k: f64 = 1.0;
     let keep = 1.0 - LIMIT_RESERVE;
@@ -682,8 +687,9 @@ fn smooth_scale(
                 }
             }
             if torque {
-                rnea(model, data, &q, &zero, &zero, payload, &mut g);
-                rnea(model, data, &q, &v, &a, payload, &mut tau);
+                fk(model, data, &q);
+                rnea_after_fk(model, data, &zero, &zero, &last, &mut g);
+                rnea_after_fk(model, data, &v, &a, &last, &mut tau);
                 for j in 0..dof {
                     let Some(l) = limits.effort[j] else { continue };
                     // The reserve applies to what the time scale can change; gravity alone was

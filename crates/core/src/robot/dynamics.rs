@@ -40,12 +40,56 @@ pub fn rnea(
     payload: Option<&Payload>,
     tau: &mut [f64],
 ) {
+    let last = last_body(model, payload);
+    rnea_with_last(model, data, q, dq, ddq, &last, tau);
+}
+
+/// The last chain body with `payload` (TCP frame) joined to it, in the last joint's frame: what
+/// [`rnea_with_last`] takes, computed once for a trajectory that holds the same payload.
+pub fn last_body(model: &Model, payload: Option<&Payload>) -> BodyInertia {
+    let own = model.inertias.last().copied().unwrap_or_default();
+    match payload {
+        Some(p) => own.add(&p.moved(&model.last_to_tcp)),
+        None => own,
+    }
+}
+
+/// [`rnea`] with the last body given ([`last_body`]): the per-call cost without the payload's
+/// change of frame and the lumping of the two bodies.
+///
+/// # Panics
+/// When a slice's length is not `model.dof()` (callers validate user input first).
+pub fn rnea_with_last(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    dq: &[f64],
+    ddq: &[f64],
+    last: &BodyInertia,
+    tau: &mut [f64],
+) {
+    fk(model, data, q);
+    rnea_after_fk(model, data, dq, ddq, last, tau);
+}
+
+/// [`rnea_with_last`] at the configuration of the last [`fk`] in `data` (no FK): several
+/// torques at one configuration (gravity alone, then with velocities) share one FK.
+///
+/// # Panics
+/// When a slice's length is not `model.dof()` (callers validate user input first).
+pub fn rnea_after_fk(
+    model: &Model,
+    data: &mut Data,
+    dq: &[f64],
+    ddq: &[f64],
+    last: &BodyInertia,
+    tau: &mut [f64],
+) {
     let n = model.dof();
     assert!(
         dq.len() == n && ddq.len() == n && tau.len() == n,
         "wrong lengths"
     );
-    fk(model, data, q);
     let frames = &data.frames;
     let s = &mut data.dynamics;
     // Forward: velocities and accelerations, the base accelerating upwards at g.
@@ -75,13 +119,9 @@ pub fn rnea(
     // Backward: forces and moments about each joint origin.
     let (mut fo, mut no) = (Vec3::zeros(), Vec3::zeros());
     let mut p_next = Vec3::zeros();
-    let last_payload = payload.map(|p| p.moved(&model.last_to_tcp));
     for i in (0..n).rev() {
         let f = &frames[i];
-        let body = match (&last_payload, i + 1 == n) {
-            (Some(p), true) => model.inertias[i].add(p),
-            _ => model.inertias[i],
-        };
+        let body = if i + 1 == n { last } else { &model.inertias[i] };
         let (w, dw, a) = (s.w[i], s.dw[i], s.a[i]);
         let rc = f.rot * body.com;
         let ac = a + dw.cross(&rc) + w.cross(&w.cross(&rc));
