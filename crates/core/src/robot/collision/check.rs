@@ -298,21 +298,16 @@ pub fn closest(
     data: &Data,
     gdata: &mut GeometryData,
 ) -> Option<Closest> {
-    closest_below(geometry, setup, object, rule, data, gdata, f64::INFINITY)
-}
-
-/// [`closest`] among the pairs whose clearance is below `below` (`None`: every pair keeps at
-/// least `below`).
-pub fn closest_below(
-    geometry: &GeometryModel,
-    setup: &CollisionSetup,
-    object: Option<&HeldObject>,
-    rule: &FrameRule,
-    data: &Data,
-    gdata: &mut GeometryData,
-    below: f64,
-) -> Option<Closest> {
-    search(geometry, setup, object, rule, data, gdata, below, false)
+    search(
+        geometry,
+        setup,
+        object,
+        rule,
+        data,
+        gdata,
+        f64::INFINITY,
+        false,
+    )
 }
 
 /// A decision query: some pair whose clearance is below `below`, or `None` when every pair
@@ -743,7 +738,7 @@ mod tests {
         out
     }
 
-    /// `closest` is the exact minimum over every pair, `closest_below` and `any_below` agree
+    /// `closest` is the exact minimum over every pair, the search below a threshold and `any_below` agree
     /// with it at any threshold, with and without the swept check's inflation, on random
     /// configurations of the RM75 among a board, a block, a post (one of the target region's
     /// own) and a held cylinder; the capped GJK returns either the uncapped distance bit for bit
@@ -838,7 +833,9 @@ mod tests {
                 if same(min, below) {
                     continue;
                 }
-                let cb = closest_below(&geometry, &setup, object, &rule, &data, &mut gdata, below);
+                let cb = search(
+                    &geometry, &setup, object, &rule, &data, &mut gdata, below, false,
+                );
                 let ab = any_below(&geometry, &setup, object, &rule, &data, &mut gdata, below);
                 assert_eq!(cb.is_some(), min < below, "case {case} below {below}");
                 assert_eq!(ab.is_some(), min < below, "case {case} below {below}");

@@ -28,7 +28,7 @@ pub use allowed::{AllowedPairs, DisabledPair, DisabledReason, SAMPLES as ALLOWED
 pub use body::{Body, Geometry, HullTriangles};
 pub use check::{
     Closest, CollisionSetup, FrameRule, HeldObject, PairDistance, Party, all_distances, any_below,
-    body_frames, closest, closest_below, place, place_after_fk,
+    body_frames, closest, place, place_after_fk,
 };
 pub use data::GeometryData;
 pub use distance::Separation;
