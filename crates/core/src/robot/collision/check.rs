@@ -677,6 +677,25 @@ mod tests {
     use super::*;
     use crate::robot::collision::{Geometry, MeshSearch, Obstacle};
 
+    /// Body `i`'s signed distance to `ob`, within `cap`.
+    fn to_obstacle(
+        b: &[Body],
+        gdata: &GeometryData,
+        i: usize,
+        ob: &Obstacle,
+        cap: f64,
+    ) -> Option<Separation> {
+        separation_within(
+            &b[i].core,
+            b[i].radius,
+            &gdata.cores[i],
+            &ob.core,
+            ob.radius,
+            &ob.core_pose,
+            cap,
+        )
+    }
+
     /// Every checked pair's clearance, measured without bounds or caps (the specification the
     /// branch and bound must reproduce).
     fn brute_force(
@@ -709,14 +728,7 @@ mod tests {
         }
         for ob in &setup.obstacles {
             for &i in &setup.obstacle_bodies {
-                let s = separation(
-                    &b[i].core,
-                    b[i].radius,
-                    &gdata.cores[i],
-                    &ob.core,
-                    ob.radius,
-                    &ob.core_pose,
-                );
+                let s = to_obstacle(b, gdata, i, ob, f64::INFINITY).unwrap();
                 out.push(s.distance - setup.obstacle_margin - inf[i]);
             }
             if let (Some(o), Some(op)) = (object, &op) {
@@ -854,24 +866,9 @@ mod tests {
             let b = &geometry.bodies;
             for ob in &setup.obstacles {
                 for &i in &setup.obstacle_bodies {
-                    let full = separation(
-                        &b[i].core,
-                        b[i].radius,
-                        &gdata.cores[i],
-                        &ob.core,
-                        ob.radius,
-                        &ob.core_pose,
-                    );
+                    let full = to_obstacle(b, &gdata, i, ob, f64::INFINITY).unwrap();
                     let cap = rng.random_range(-0.05..0.3);
-                    match separation_within(
-                        &b[i].core,
-                        b[i].radius,
-                        &gdata.cores[i],
-                        &ob.core,
-                        ob.radius,
-                        &ob.core_pose,
-                        cap,
-                    ) {
+                    match to_obstacle(b, &gdata, i, ob, cap) {
                         Some(s) => assert_eq!(s, full),
                         None => {
                             capped += 1;
