@@ -334,16 +334,10 @@ pub(crate) fn run(cmd: RobotCmd, search: &MeshSearch) -> Result<()> {
             let mut data = Data::new(&model);
             let sol = robot::solve(&model, &mut data, &target, &seed_q, &opts);
             if json {
-                print_json(&json!({
-                    "tip": model.tip_link,
-                    "joint_names": model.joint_names(),
-                    "q": sol.q,
-                    "converged": sol.report.converged,
-                    "pos_err": sol.report.pos_err,
-                    "rot_err": sol.report.rot_err,
-                    "iterations": sol.report.iterations,
-                    "attempts": sol.report.attempts,
-                }))
+                let mut out = sol.report_json();
+                out.insert("tip".into(), model.tip_link.clone().into());
+                out.insert("joint_names".into(), model.joint_names().into());
+                print_json(&serde_json::Value::Object(out))
             } else {
                 println!(
                     "{} after {} iterations ({} attempts): pos_err {:.3e} m, rot_err {:.3e} rad",

@@ -474,15 +474,7 @@ impl RobotCore {
             let mut data = Data::new(&self.model);
             robot::solve(&self.model, &mut data, &target, &seed_q, &opts)
         });
-        serde_json::to_string(&serde_json::json!({
-            "q": sol.q,
-            "converged": sol.report.converged,
-            "pos_err": sol.report.pos_err,
-            "rot_err": sol.report.rot_err,
-            "iterations": sol.report.iterations,
-            "attempts": sol.report.attempts,
-        }))
-        .map_err(|e| json_err(&e))
+        serde_json::to_string(&sol.report_json()).map_err(|e| json_err(&e))
     }
 
     /// Every checked pair's signed distance at `q` against each other and the table at

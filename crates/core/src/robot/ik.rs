@@ -104,6 +104,22 @@ pub struct IkSolution {
     pub report: IkReport,
 }
 
+impl IkSolution {
+    /// The solution as `robot ik --json` and the Python module's `Robot.ik` report it: `q`,
+    /// `converged`, `pos_err`, `rot_err`, `iterations`, `attempts`.
+    pub fn report_json(&self) -> serde_json::Map<String, serde_json::Value> {
+        let r = &self.report;
+        let mut m = serde_json::Map::new();
+        m.insert("q".into(), self.q.clone().into());
+        m.insert("converged".into(), r.converged.into());
+        m.insert("pos_err".into(), r.pos_err.into());
+        m.insert("rot_err".into(), r.rot_err.into());
+        m.insert("iterations".into(), r.iterations.into());
+        m.insert("attempts".into(), r.attempts.into());
+        m
+    }
+}
+
 #[inline]
 fn residual(target: &Pose, cur: &Pose, l0: f64) -> (Vec6, f64, f64) {
     let ep = target.pos - cur.pos;
