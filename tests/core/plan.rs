@@ -442,3 +442,60 @@ fn a_scene_without_grasps_is_a_valid_run_with_no_selection() {
     assert!(t.candidates.is_empty() && t.selected.is_none());
     assert!(t.warnings.iter().any(|w| w.contains("no candidates")));
 }
+
+/// `TraceDetail::Verdicts` (what `physv2a screen` plans with) leaves out only the conditioning
+/// of candidates the singularity stage never measured (their per-waypoint σ_min and κ and
+/// the two features from them, which only the score of survivors reads): every verdict, score,
+/// selection and metric, the refinement included, is the same as with the full trace.
+#[test]
+fn verdict_detail_drops_only_unmeasured_conditioning() {
+    use physv2a_core::robot::collision::MeshSearch;
+    let st = Settings::default();
+    let mut dropped = 0;
+    for (task, seed) in [("book", 3), ("bowl", 1), ("peg", 2), ("tray", 4)] {
+        let sc = Scene::from_file(
+            physv2a_core::scene::synth::generate(task, seed).unwrap(),
+            "synth",
+            task,
+        )
+        .unwrap();
+        let ctx = plan::PlanContext::load(
+            &sc,
+            std::path::Path::new("."),
+            "test",
+            &st,
+            "settings",
+            &MeshSearch::from_env(),
+        )
+        .unwrap();
+        for method in [Method::M2, Method::M3] {
+            let full = ctx.run(&sc, &st, method, None).unwrap().without_timings();
+            let mut p = ctx.planner(&st).unwrap();
+            p.detail = plan::TraceDetail::Verdicts;
+            let lean = p
+                .run_with_mask(&sc, method, None)
+                .unwrap()
+                .without_timings();
+            let mut expected = full.clone();
+            for c in &mut expected.candidates {
+                let measured = c.stages.iter().any(|r| r.stage == StageId::Singularity);
+                if !measured && !c.sigma_min.is_empty() {
+                    c.sigma_min.clear();
+                    c.kappa.clear();
+                    c.features.worst_sigma_min = None;
+                    c.features.worst_kappa = None;
+                    dropped += 1;
+                }
+            }
+            assert_eq!(
+                serde_json::to_value(&lean).unwrap(),
+                serde_json::to_value(&expected).unwrap(),
+                "{task} {seed} {method:?}"
+            );
+        }
+    }
+    assert!(
+        dropped > 0,
+        "no candidate stopped between full IK and singularity"
+    );
+}

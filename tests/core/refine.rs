@@ -280,13 +280,22 @@ fn a_candidate_does_not_depend_on_what_its_worker_evaluated_before() {
                         i,
                         g,
                         all,
+                        plan::TraceDetail::Full,
                         &mut StageClock::default(),
                     )
                 })
                 .collect();
             let mut shared = Data::new(model);
             for (i, g) in sc.grasps.iter().enumerate().rev() {
-                let c = gate::evaluate(&ctx, &mut shared, i, g, all, &mut StageClock::default());
+                let c = gate::evaluate(
+                    &ctx,
+                    &mut shared,
+                    i,
+                    g,
+                    all,
+                    plan::TraceDetail::Full,
+                    &mut StageClock::default(),
+                );
                 assert_eq!(
                     c, fresh[i],
                     "{name}: candidate #{i} depends on the scratch's history"

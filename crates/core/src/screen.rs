@@ -769,7 +769,13 @@ pub fn screen_one(
             cfg.settings_src,
             cfg.mesh_search,
         )
-        .and_then(|ctx| ctx.run(&scene, cfg.settings, cfg.method, None));
+        .and_then(|ctx| {
+            // A row reads no display data: σ_min and κ are measured where the singularity
+            // stage needs them only.
+            let mut planner = ctx.planner(cfg.settings)?;
+            planner.detail = crate::plan::TraceDetail::Verdicts;
+            planner.run_with_mask(&scene, cfg.method, None)
+        });
     match planned {
         Ok(trace) => {
             let cands = if with_candidates {

@@ -330,7 +330,8 @@ pub struct CandidateTrace {
     pub ik_pos_err: Vec<f64>,
     /// IK rotation residual per solved waypoint (rad).
     pub ik_rot_err: Vec<f64>,
-    /// σ_min(J_s) per waypoint (when a full joint trajectory exists).
+    /// σ_min(J_s) per waypoint (when a full joint trajectory exists; under
+    /// [`super::TraceDetail::Verdicts`] only when the singularity stage measured it).
     pub sigma_min: Vec<f64>,
     /// κ(J_s) per waypoint.
     pub kappa: Vec<f64>,

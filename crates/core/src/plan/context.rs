@@ -151,6 +151,7 @@ impl PlanContext {
             settings,
             shell: self.shell,
             home,
+            detail: super::TraceDetail::Full,
         })
     }
 

@@ -929,13 +929,16 @@ pub(crate) fn tcp_from_object(ctx: &GateContext<'_>, grasp: &Pose) -> Pose {
 /// Evaluates one candidate through the gate ([`stage_order`]). With `all_stages`, every stage
 /// runs even after a failure (IK then continues with best-effort solutions); otherwise the
 /// candidate stops at its first failed stage (the paper's hierarchy). The per-waypoint
-/// metrics (margins, steps, conditioning) are filled in for every complete joint trajectory.
+/// metrics (margins, steps, and with [`TraceDetail::Full`] conditioning) are filled in for
+/// every complete joint trajectory.
+#[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     ctx: &GateContext<'_>,
     data: &mut Data,
     id: usize,
     grasp: &crate::scene::Grasp,
     all_stages: bool,
+    detail: super::TraceDetail,
     clock: &mut StageClock,
 ) -> CandidateTrace {
     let tcp = clock.time(super::timing::Timing::Fuse, || {
@@ -977,9 +980,11 @@ pub fn evaluate(
     clock.time(super::timing::Timing::Stage(StageId::Continuity), || {
         st.ensure_steps()
     });
-    clock.time(super::timing::Timing::Stage(StageId::Singularity), || {
-        st.ensure_conditioning(data)
-    });
+    if detail == super::TraceDetail::Full {
+        clock.time(super::timing::Timing::Stage(StageId::Singularity), || {
+            st.ensure_conditioning(data)
+        });
+    }
     st.trace
 }
 

@@ -30,7 +30,7 @@ pub use context::{Pipeline, PlanContext};
 pub use gate::{GateContext, Shell, StageClock};
 pub use settings::{Home, Settings};
 pub use timing::{Timing, Timings};
-pub use trace::{CandidateTrace, Method, StageId, Trace, Verdict};
+pub use trace::{CandidateTrace, Method, StageId, Trace, TraceDetail, Verdict};
 
 use crate::reach::Gmm;
 use crate::robot::{Data, Model};
@@ -94,6 +94,8 @@ pub struct Planner<'a> {
     pub shell: Shell,
     /// The IK home, resolved (`settings.ik.home` against `model`).
     pub home: Vec<f64>,
+    /// The display data the trace carries ([`TraceDetail::Full`] unless a batch asks for less).
+    pub detail: TraceDetail,
 }
 
 fn funnel(cands: &[CandidateTrace], stages: &[StageId]) -> Vec<trace::FunnelEntry> {
@@ -195,7 +197,7 @@ impl Planner<'_> {
                 || Data::new(model),
                 |data, (i, g)| {
                     let mut clock = StageClock::default();
-                    let c = gate::evaluate(&ctx, data, i, g, all, &mut clock);
+                    let c = gate::evaluate(&ctx, data, i, g, all, self.detail, &mut clock);
                     (c, clock)
                 },
             )
@@ -297,7 +299,15 @@ impl Planner<'_> {
         {
             let mut data = Data::new(model);
             let mut clock = StageClock::default();
-            cands[i] = gate::evaluate(ctx, &mut data, i, &scene.grasps[i], true, &mut clock);
+            cands[i] = gate::evaluate(
+                ctx,
+                &mut data,
+                i,
+                &scene.grasps[i],
+                true,
+                TraceDetail::Full,
+                &mut clock,
+            );
         }
         let funnel = funnel(&cands, &stages);
         let at = |st: StageId| {
