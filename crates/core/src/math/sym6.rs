@@ -15,6 +15,7 @@ const MAX_ITERS: usize = 30;
 /// The eigenvalues of the symmetric matrix `a` (only its lower triangle is read), ascending.
 /// `None` if the input is not finite or, never seen in practice, the iteration does not
 /// converge.
+#[multiversion::multiversion(targets("x86_64+avx"))]
 pub fn eigenvalues(a: &[[f64; 6]; 6]) -> Option<[f64; 6]> {
     if a.iter().flatten().any(|v| !v.is_finite()) {
         return None;
@@ -32,6 +33,7 @@ pub fn eigenvalues_of(m: &nalgebra::Matrix6<f64>) -> Option<[f64; 6]> {
 /// Householder tridiagonalisation (EISPACK `tred1`, lower triangle). Returns the diagonal `d`
 /// and the off-diagonal `e` (`e[i]` couples `i` and `i + 1`; `e[5] = 0`).
 #[allow(clippy::needless_range_loop)]
+#[inline(always)]
 fn tridiagonalize(m: &[[f64; 6]; 6]) -> ([f64; 6], [f64; 6]) {
     const N: usize = 6;
     let mut a = *m;
@@ -90,6 +92,7 @@ fn tridiagonalize(m: &[[f64; 6]; 6]) -> ([f64; 6], [f64; 6]) {
 /// Rational QL with implicit shifts (EISPACK `tqlrat`) on the diagonal `d` and the squared
 /// off-diagonal `e2` (`e2[i]` couples `i` and `i + 1`). Leaves the eigenvalues in `d`,
 /// ascending. False when an eigenvalue needs more than [`MAX_ITERS`] iterations.
+#[inline(always)]
 fn tqlrat(d: &mut [f64; 6], e2: &mut [f64; 6]) -> bool {
     const N: usize = 6;
     let (mut f, mut t, mut b, mut c) = (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);

@@ -90,6 +90,21 @@ pub fn rnea_after_fk(
         dq.len() == n && ddq.len() == n && tau.len() == n,
         "wrong lengths"
     );
+    rnea_passes(model, data, dq, ddq, last, tau);
+}
+
+/// The two passes of [`rnea_after_fk`], compiled for the baseline and for AVX and chosen at
+/// run time (the same IEEE operations in the same order, so the same bits).
+#[multiversion::multiversion(targets("x86_64+avx"))]
+fn rnea_passes(
+    model: &Model,
+    data: &mut Data,
+    dq: &[f64],
+    ddq: &[f64],
+    last: &BodyInertia,
+    tau: &mut [f64],
+) {
+    let n = model.dof();
     let frames = &data.frames;
     let s = &mut data.dynamics;
     // Forward: velocities and accelerations, the base accelerating upwards at g.

@@ -120,7 +120,7 @@ impl IkSolution {
     }
 }
 
-#[inline]
+#[inline(always)]
 fn residual(target: &Pose, cur: &Pose, l0: f64) -> (Vec6, f64, f64) {
     let ep = target.pos - cur.pos;
     let er = so3::error_vector(&target.rot, &cur.rot);
@@ -197,7 +197,7 @@ fn ldlt_solve6(a: &mut [[f64; 6]; 6], b: &mut [f64; 6]) -> bool {
 /// interior, in proportion to how deep it sits in the zone. Returns the smallest normalised
 /// distance to a limit capped at `zone` (so iterates outside the zone compare equal) and
 /// whether any joint is inside the zone.
-#[inline]
+#[inline(always)]
 fn limit_push(model: &Model, q: &[f64], zone: f64, gain: f64, z: &mut [f64]) -> (f64, bool) {
     let mut m = zone;
     let mut any = false;
@@ -247,32 +247,41 @@ fn scaled_column(col: &[f64; 6], inv_l0: f64) -> [f64; 6] {
 }
 
 /// [`Normal`] over every joint's column (`v` only when `null`).
-#[inline]
+#[inline(always)]
 fn normal_equations(data: &Data, lambda: f64, inv_l0: f64, null: bool) -> Normal {
-    let mut a = [[0.0_f64; 6]; 6];
-    let mut v = [0.0_f64; 6];
-    for (col, &zi) in data.jac.iter().zip(&data.ik.z) {
-        let c = scaled_column(col, inv_l0);
-        for r in 0..6 {
-            for k in 0..=r {
-                a[r][k] += c[r] * c[k];
-            }
-        }
-        if null {
-            for r in 0..6 {
-                v[r] += c[r] * zi;
-            }
-        }
-    }
+    let (mut a, v) = scaled_gram(&data.jac, &data.ik.z, inv_l0, null);
     for (r, row) in a.iter_mut().enumerate() {
         row[r] += lambda;
     }
     Normal { a, v }
 }
 
+/// `J_s J_sᵀ` (both triangles) and, when `null`, `J_s z`: every entry summed over the joints
+/// in their order, one product `c_r c_k` at a time, so the result does not depend on the
+/// instruction set (the rows vectorise: with AVX, four entries at once).
+#[inline(always)]
+fn scaled_gram(jac: &[[f64; 6]], z: &[f64], inv_l0: f64, null: bool) -> ([[f64; 6]; 6], [f64; 6]) {
+    let mut a = [[0.0_f64; 6]; 6];
+    let mut v = [0.0_f64; 6];
+    for (col, &zi) in jac.iter().zip(z) {
+        let c = scaled_column(col, inv_l0);
+        for (row, &ck) in a.iter_mut().zip(&c) {
+            for (x, &cr) in row.iter_mut().zip(&c) {
+                *x += cr * ck;
+            }
+        }
+        if null {
+            for (x, &cr) in v.iter_mut().zip(&c) {
+                *x += cr * zi;
+            }
+        }
+    }
+    (a, v)
+}
+
 /// Removes joint `i`'s column (and its secondary velocity `zi`) from `n`: the normal equations
 /// with the joint held.
-#[inline]
+#[inline(always)]
 #[allow(clippy::needless_range_loop)]
 fn remove_column(n: &mut Normal, col: &[f64; 6], zi: f64, inv_l0: f64, null: bool) {
     let c = scaled_column(col, inv_l0);
@@ -293,7 +302,7 @@ fn remove_column(n: &mut Normal, col: &[f64; 6], zi: f64, inv_l0: f64, null: boo
 /// joints in `data.ik.locked` left out of `n` and given no motion when `use_locked` (they are held
 /// at a limit) and `z` (the secondary task in `data.ik.z`) used only when `null`. Returns false
 /// when the system cannot be solved.
-#[inline]
+#[inline(always)]
 fn dls_step(
     data: &mut Data,
     n: &Normal,
@@ -341,7 +350,7 @@ fn dls_step(
 
 /// FK of a trial configuration, keeping the current frames and TCP so that a rejected trial
 /// is undone by [`undo_trial`] (a swap) instead of another FK.
-#[inline]
+#[inline(always)]
 fn fk_trial(model: &Model, data: &mut Data, q: &[f64]) {
     std::mem::swap(&mut data.frames, &mut data.ik.frames_kept);
     data.ik.tcp_kept = data.tcp;
@@ -349,7 +358,7 @@ fn fk_trial(model: &Model, data: &mut Data, q: &[f64]) {
 }
 
 /// Restores the frames and TCP kept by [`fk_trial`].
-#[inline]
+#[inline(always)]
 fn undo_trial(data: &mut Data) {
     std::mem::swap(&mut data.frames, &mut data.ik.frames_kept);
     data.tcp = data.ik.tcp_kept;
@@ -429,6 +438,10 @@ const SECONDARY_MIN_GAIN: f64 = 1e-3;
 /// doubles (up to 16) while such trials lower the residual; a trial that does not is dropped.
 /// It cuts the demo's sequential-IK iterations by a fifth and reaches residuals the plain
 /// iteration stops short of.
+///
+/// Compiled for the baseline and for AVX and chosen at run time (`multiversion`): the same
+/// IEEE operations in the same order, so the same bits either way.
+#[multiversion::multiversion(targets("x86_64+avx"))]
 fn attempt(model: &Model, data: &mut Data, target: &Pose, o: &IkOptions) -> Attempt {
     let l0 = o.l0_m;
     let inv_l0 = 1.0 / l0;

@@ -19,6 +19,14 @@ const MAX_FAST_DOF: usize = 8;
 #[inline]
 pub fn fk<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d Pose {
     assert_eq!(q.len(), model.dof(), "q has the wrong length");
+    fk_chain(model, data, q);
+    &data.tcp
+}
+
+/// The body of [`fk`], compiled for the baseline and for AVX (the batched sines and cosines
+/// four lanes at a time) and chosen at run time: the same IEEE operations, so the same bits.
+#[multiversion::multiversion(targets("x86_64+avx"))]
+fn fk_chain(model: &Model, data: &mut Data, q: &[f64]) {
     data.frames_valid = false;
     // Raw column-major arrays in the loop: the compiler keeps them in registers.
     let mut r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
@@ -92,7 +100,6 @@ pub fn fk<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d Pose {
     }
     let last = Pose::new(Mat3::from_column_slice(&r), Vec3::new(t[0], t[1], t[2]));
     data.tcp = last.mul(&model.last_to_tcp);
-    &data.tcp
 }
 
 /// FK plus the geometric Jacobian at the TCP origin in base axes (translational rows first).
