@@ -125,8 +125,94 @@ fn bench_dynamics(c: &mut Criterion) {
         g.bench_function(format!("{mode:?}"), |b| {
             b.iter(|| black_box(planner.run(&scene, Method::M2).unwrap()));
         });
+        if mode == TimingMode::Retime {
+            bench_topp(&mut g, &scene, &ctx, &settings);
+        }
     }
     g.finish();
+}
+
+/// TOPP-RA alone (the target: ≤ 1 ms for 100 waypoints) and the whole retiming (TOPP-RA
+/// and the smooth law's check) on one 100-waypoint joint trajectory of the scene: the first
+/// candidate with a complete one, under its grasp's payload and the default 400 grid points.
+fn bench_topp(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    scene: &physv2a_core::scene::Scene,
+    ctx: &physv2a_core::plan::PlanContext,
+    settings: &Settings,
+) {
+    use physv2a_core::robot::Data;
+    let planner = ctx.planner(settings).unwrap();
+    let t = planner.run(scene, Method::M2).unwrap();
+    let (c, joints) = t
+        .candidates
+        .iter()
+        .find_map(|c| c.joints.as_ref().map(|j| (c, j)))
+        .unwrap();
+    let model = &ctx.model;
+    let dynamics = physv2a_core::plan::dynamics::DynamicsContext::for_settings(
+        model, settings, scene, "bench",
+    )
+    .unwrap()
+    .unwrap();
+    let grasp = &scene.grasps[c.id].pose;
+    let tcp_from_object =
+        physv2a_core::plan::fuse::object_from_tcp(&scene.object[0], grasp).inverse();
+    let mut data = Data::new(model);
+    let timing = &settings.timing;
+    let topp = |data: &mut Data| {
+        dynamics
+            .topp(model, data, &scene.times, joints, &tcp_from_object, timing)
+            .unwrap()
+    };
+    println!(
+        "TOPP-RA on candidate #{}: {} waypoints, {} grid points, {:.3} s for the video's {:.3} s",
+        c.id,
+        joints.len(),
+        timing.grid_points,
+        topp(&mut data).t.last().unwrap(),
+        scene.times.last().unwrap() - scene.times[0],
+    );
+    g.bench_function("TOPP-RA, 100 waypoints", |b| {
+        b.iter(|| black_box(topp(&mut data)));
+    });
+    // The grid's density sets the cost: one grid point per waypoint.
+    let coarse = physv2a_core::plan::settings::TimingSettings {
+        grid_points: 100,
+        ..timing.clone()
+    };
+    g.bench_function("TOPP-RA, 100 waypoints, 100 grid points", |b| {
+        b.iter(|| {
+            black_box(
+                dynamics
+                    .topp(
+                        model,
+                        &mut data,
+                        &scene.times,
+                        joints,
+                        &tcp_from_object,
+                        &coarse,
+                    )
+                    .unwrap(),
+            )
+        });
+    });
+    g.bench_function("retime (TOPP-RA + smooth law), 100 waypoints", |b| {
+        b.iter(|| {
+            black_box(
+                dynamics
+                    .retime(
+                        model,
+                        &mut data,
+                        &scene.times,
+                        joints,
+                        &tcp_from_object,
+                        timing,
+                    )
+                    .unwrap(),
+            )
+        });
+    });
 }
 
 criterion_group! {

@@ -320,6 +320,74 @@ impl DynamicsContext {
         tcp_from_object: &Pose,
         timing: &TimingSettings,
     ) -> Result<super::retime::Retiming, String> {
+        self.along(
+            model,
+            times,
+            joints,
+            tcp_from_object,
+            |path, limits, payload, torque| {
+                super::retime::retime(
+                    model,
+                    data,
+                    path,
+                    limits,
+                    payload,
+                    torque,
+                    timing.grid_points,
+                    timing.limit_jerk,
+                    timing.allow_faster,
+                )
+            },
+        )
+    }
+
+    /// TOPP-RA alone along the same path and limits as [`Self::retime`] (no smooth law): what
+    /// `cargo bench --bench plan -- dynamics` times against the target.
+    pub fn topp(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        times: &[f64],
+        joints: &[Vec<f64>],
+        tcp_from_object: &Pose,
+        timing: &TimingSettings,
+    ) -> Result<super::retime::Topp, String> {
+        self.along(
+            model,
+            times,
+            joints,
+            tcp_from_object,
+            |path, limits, payload, torque| {
+                super::retime::topp_ra(
+                    model,
+                    data,
+                    path,
+                    limits,
+                    payload,
+                    torque,
+                    timing.grid_points,
+                    timing.limit_jerk,
+                    timing.allow_faster,
+                )
+            },
+        )
+    }
+
+    /// Runs `f` on the joint path through `joints` at `times` with the scaled limits, the
+    /// payload at the TCP and whether torques are limited.
+    fn along<T>(
+        &self,
+        model: &Model,
+        times: &[f64],
+        joints: &[Vec<f64>],
+        tcp_from_object: &Pose,
+        f: impl FnOnce(
+            &crate::math::spline::JointSpline,
+            &super::retime::Limits<'_>,
+            Option<&Payload>,
+            bool,
+        ) -> Result<T, super::retime::RetimeError>,
+    ) -> Result<T, String> {
         let joints = crate::math::spline::unwrap_continuous(joints, &model.continuous_joints());
         let path =
             crate::math::spline::JointSpline::new(times, &joints).map_err(|e| e.to_string())?;
@@ -331,23 +399,13 @@ impl DynamicsContext {
         );
         let torque = self.has_inertia && e.iter().any(Option::is_some);
         let payload = self.object.map(|p| p.moved(tcp_from_object));
-        super::retime::retime(
-            model,
-            data,
-            &path,
-            &super::retime::Limits {
-                velocity: &v,
-                acceleration: &a,
-                jerk: &j,
-                effort: &e,
-            },
-            payload.as_ref(),
-            torque,
-            timing.grid_points,
-            timing.limit_jerk,
-            timing.allow_faster,
-        )
-        .map_err(|e| e.to_string())
+        let limits = super::retime::Limits {
+            velocity: &v,
+            acceleration: &a,
+            jerk: &j,
+            effort: &e,
+        };
+        f(&path, &limits, payload.as_ref(), torque).map_err(|e| e.to_string())
     }
 }
 

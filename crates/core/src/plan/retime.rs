@@ -175,13 +175,26 @@ fn feasible_x(p: &Point, delta: f64, next: (f64, f64), scratch: &mut Lines) -> O
                     return None;
                 }
             } else if d > 0.0 {
-                xu = xu.min(r / d);
-            } else {
+                // r / d ≥ xu when r ≥ xu d: then the quotient cannot lower xu, and the
+                // division (the LP's cost) is skipped. The margin covers the product's
+                // rounding, so a skipped pair is one the division would not have kept.
+                if !beyond(r, xu * d) {
+                    xu = xu.min(r / d);
+                }
+            } else if !beyond(r, xl * d) {
+                // r / d ≤ xl when r ≥ xl d (d < 0).
                 xl = xl.max(r / d);
             }
         }
     }
     (xl <= xu * (1.0 + 1e-12) + 1e-15).then_some((xl, xu.max(xl)))
+}
+
+/// Whether `r` certainly exceeds the exact product that `p` rounds (by far more than the
+/// product's rounding error; false for any NaN or infinity, so the caller then divides).
+#[inline(always)]
+fn beyond(r: f64, p: f64) -> bool {
+    r > p + 1e-12 * p.abs()
 }
 
 /// The largest `u` at `x` satisfying `p`'s rows and `x + 2Δu ≤ hi`.
@@ -277,6 +290,23 @@ fn nearest_frame(path: &JointSpline, s: f64) -> usize {
     }
 }
 
+/// TOPP-RA's result along a path (module docs), before the smooth law.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Topp {
+    /// The video's duration (s).
+    pub video_duration_s: f64,
+    /// Grid points: video time (the path parameter), s.
+    pub s: Vec<f64>,
+    /// Grid points: `x = ṡ²`.
+    pub x: Vec<f64>,
+    /// Grid points: TOPP-RA's time (piecewise-constant `s̈`), s.
+    pub t: Vec<f64>,
+    /// Grid intervals timed rest to rest ([`interval_times`]).
+    pub rests: Vec<usize>,
+    /// The constraint that limits the video's pace most.
+    pub bottleneck: Option<Bottleneck>,
+}
+
 /// TOPP-RA along `path` under `limits` (torques with `payload` at the TCP), then the smooth law
 /// (module docs). `grid_points` ≥ 2.
 #[allow(clippy::too_many_arguments)]
@@ -291,6 +321,52 @@ pub fn retime(
     limit_jerk: bool,
     allow_faster: bool,
 ) -> Result<Retiming, RetimeError> {
+    let tp = topp_ra(
+        model,
+        data,
+        path,
+        limits,
+        payload,
+        torque,
+        grid_points,
+        limit_jerk,
+        allow_faster,
+    )?;
+    let n = tp.s.len();
+    let topp = tp.t[n - 1];
+    let law = QuinticLaw::from_topp(path, &tp.s, &tp.t, &tp.x, 1.0);
+    let scale = smooth_scale(model, data, &law, limits, payload, torque, limit_jerk)?;
+    let t: Vec<f64> = tp.t.iter().map(|v| v * scale).collect();
+    let duration = t[n - 1];
+    Ok(Retiming {
+        video_duration_s: tp.video_duration_s,
+        topp_duration_s: topp,
+        duration_s: duration,
+        scale,
+        slowdown: duration / tp.video_duration_s,
+        bottleneck: tp.bottleneck,
+        rests: tp.rests,
+        s: tp.s,
+        t,
+        x: tp.x,
+    })
+}
+
+/// TOPP-RA alone (module docs): the constraints at every grid point, the backward pass over the
+/// controllable sets and the greedy forward pass, then the grid's times. [`retime`] is this
+/// followed by the smooth law.
+#[allow(clippy::too_many_arguments)]
+pub fn topp_ra(
+    model: &Model,
+    data: &mut Data,
+    path: &JointSpline,
+    limits: &Limits<'_>,
+    payload: Option<&Payload>,
+    torque: bool,
+    grid_points: usize,
+    limit_jerk: bool,
+    allow_faster: bool,
+) -> Result<Topp, RetimeError> {
     let dof = model.dof();
     let times = path.times();
     let (s0, s1) = (times[0], times[times.len() - 1]);
@@ -420,22 +496,13 @@ pub fn retime(
         x[i + 1] = (x[i] + 2.0 * delta * u).clamp(k_sets[i + 1].0.max(0.0), k_sets[i + 1].1);
     }
     let (t, rests) = interval_times(path, &grid, &points, &x, delta)?;
-    let topp = t[n - 1];
-    let law = QuinticLaw::from_topp(path, &grid, &t, &x, 1.0);
-    let scale = smooth_scale(model, data, &law, limits, payload, torque, limit_jerk)?;
-    let t: Vec<f64> = t.iter().map(|v| v * scale).collect();
-    let duration = t[n - 1];
-    Ok(Retiming {
+    Ok(Topp {
         video_duration_s: video,
-        topp_duration_s: topp,
-        duration_s: duration,
-        scale,
-        slowdown: duration / video,
-        bottleneck,
-        rests,
         s: grid,
-        t,
         x,
+        t,
+        rests,
+        bottleneck,
     })
 }
 
