@@ -22,6 +22,13 @@
 //! tends to infinity: there the interval is timed rest to rest, `2 √(Δ / u₀)` with `u₀` the
 //! interval's largest `s̈` at rest, when that is shorter ([`interval_times`]).
 //!
+//! **LP.** At a grid point every row with `u` bounds `u` from below or above by a line in `x`
+//! (`u ≥ α + β x` or `u ≤ α + β x`), so `x` is feasible where the upper envelope of the lower
+//! lines lies below the lower envelope of the upper ones: an interval whose ends are crossings
+//! of a line of each envelope. [`feasible_x`] keeps the lines on the envelopes (sorted by
+//! slope, [`upper_envelope`]) and takes the tightest crossing over their pairs, which is the
+//! same interval, bit for bit, as over every pair (tested against that).
+//!
 //! **Smooth law.** TOPP-RA's `s̈` is piecewise constant, so its jerk is unbounded. The law the
 //! robot receives ([`QuinticLaw`]) is, per grid interval and joint, the quintic that matches
 //! TOPP-RA's position, velocity `q' ṡ` and acceleration `q' s̈ + q'' ṡ²` at both grid points
@@ -166,6 +173,15 @@ fn feasible_x(p: &Point, delta: f64, next: (f64, f64), scratch: &mut Lines) -> O
             upper.push((h / r.a, -r.b / r.a));
         }
     }
+    // Only lines on the envelopes can meet at the interval's ends (module docs, **LP**).
+    upper_envelope(lower);
+    for l in upper.iter_mut() {
+        *l = (-l.0, -l.1);
+    }
+    upper_envelope(upper);
+    for l in upper.iter_mut() {
+        *l = (-l.0, -l.1);
+    }
     for &(al, bl) in lower.iter() {
         for &(au, bu) in upper.iter() {
             // al + bl x ≤ au + bu x.
@@ -188,6 +204,39 @@ fn feasible_x(p: &Point, delta: f64, next: (f64, f64), scratch: &mut Lines) -> O
         }
     }
     (xl <= xu * (1.0 + 1e-12) + 1e-15).then_some((xl, xu.max(xl)))
+}
+
+/// Keeps, of the lines `u = α + β x` (`(α, β)`), those that may lie on their upper envelope
+/// `max_k (α_k + β_k x)` over all `x`, sorted by slope: a line is dropped only when the lines
+/// beside it in slope order cover it at their meeting point by a clear margin, so a line the
+/// envelope touches (to rounding) is never dropped. [`feasible_x`]'s interval ends are
+/// crossings of the two envelopes, so the lines dropped cannot set them.
+fn upper_envelope(lines: &mut Vec<(f64, f64)>) {
+    if lines.len() <= 2 {
+        return;
+    }
+    lines.sort_unstable_by(|a, b| a.1.total_cmp(&b.1).then(a.0.total_cmp(&b.0)));
+    let mut k = 0;
+    for i in 0..lines.len() {
+        let c = lines[i];
+        while k >= 2 && covered(lines[k - 2], lines[k - 1], c) {
+            k -= 1;
+        }
+        lines[k] = c;
+        k += 1;
+    }
+    lines.truncate(k);
+}
+
+/// Whether line `m`, whose slope lies between `a`'s and `c`'s, is below `max(a, c)` everywhere
+/// by a clear margin: below both where they meet. False whenever that cannot be decided
+/// (parallel `a` and `c`, anything not finite).
+#[inline]
+fn covered(a: (f64, f64), m: (f64, f64), c: (f64, f64)) -> bool {
+    let x = (a.0 - c.0) / (c.1 - a.1);
+    let y = (a.0 + a.1 * x).min(c.0 + c.1 * x);
+    let ym = m.0 + m.1 * x;
+    x.is_finite() && y - ym > 1e-9 * (1.0 + y.abs().max(ym.abs()))
 }
 
 /// Whether `r` certainly exceeds the exact product that `p` rounds (by far more than the
@@ -883,6 +932,124 @@ impl TimedPath {
 mod tests {
     use super::*;
     use crate::robot::{Robot, TipChoice};
+
+    /// [`feasible_x`] over every pair of lines, without the envelopes (the LP as it was).
+    fn feasible_x_pairwise(p: &Point, delta: f64, next: (f64, f64)) -> Option<(f64, f64)> {
+        let (mut xl, mut xu) = (0.0_f64, p.x_max);
+        let (mut lower, mut upper) = (Vec::new(), Vec::new());
+        let step = Row {
+            a: 2.0 * delta,
+            b: 1.0,
+            lo: next.0,
+            hi: next.1,
+        };
+        for r in p.rows.iter().chain(std::iter::once(&step)) {
+            if r.a.abs() <= 1e-12 * (1.0 + r.b.abs()) {
+                if r.b.abs() <= 1e-300 {
+                    if r.lo > 0.0 || r.hi < 0.0 {
+                        return None;
+                    }
+                } else if r.b > 0.0 {
+                    xl = xl.max(r.lo / r.b);
+                    xu = xu.min(r.hi / r.b);
+                } else {
+                    xl = xl.max(r.hi / r.b);
+                    xu = xu.min(r.lo / r.b);
+                }
+                continue;
+            }
+            let (l, h) = if r.a > 0.0 {
+                (r.lo, r.hi)
+            } else {
+                (r.hi, r.lo)
+            };
+            if l.is_finite() {
+                lower.push((l / r.a, -r.b / r.a));
+            }
+            if h.is_finite() {
+                upper.push((h / r.a, -r.b / r.a));
+            }
+        }
+        for &(al, bl) in &lower {
+            for &(au, bu) in &upper {
+                let (d, r) = (bl - bu, au - al);
+                if d.abs() <= 1e-15 * (bl.abs() + bu.abs()).max(1e-300) {
+                    if r < -1e-12 * (al.abs() + au.abs()).max(1.0) {
+                        return None;
+                    }
+                } else if d > 0.0 {
+                    xu = xu.min(r / d);
+                } else {
+                    xl = xl.max(r / d);
+                }
+            }
+        }
+        (xl <= xu * (1.0 + 1e-12) + 1e-15).then_some((xl, xu.max(xl)))
+    }
+
+    /// The LP over the envelopes (and with the divisions it skips) gives the same interval, bit
+    /// for bit, as over every pair: random two-sided rows shaped like TOPP-RA's (acceleration
+    /// and torque rows of a 7-joint arm at a grid point and the next one), near-parallel and
+    /// exactly parallel lines, rows without `u`, and steps into next sets of every size, the
+    /// infeasible ones included.
+    #[test]
+    fn the_envelope_lp_equals_the_pairwise_lp() {
+        let mut s = 7_u64;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let (mut some, mut none) = (0, 0);
+        let mut scratch = (Vec::new(), Vec::new());
+        for case in 0..20_000 {
+            let rows: Vec<Row> = (0..28)
+                .map(|k| {
+                    let mut a = rnd() * 3.0;
+                    let b = rnd() * 10.0;
+                    if case % 7 == 0 && k % 5 == 0 {
+                        a = 0.0;
+                    }
+                    if case % 11 == 0 && k > 0 && k % 3 == 0 {
+                        // Nearly the slope of the row before.
+                        a = 1.0 + 1e-13 * rnd();
+                    }
+                    let w = 1.0 + 20.0 * rnd().abs();
+                    let c = rnd() * 5.0;
+                    Row {
+                        a,
+                        b,
+                        lo: c - w,
+                        hi: c + w,
+                    }
+                })
+                .collect();
+            let p = Point {
+                rows,
+                x_max: if case % 3 == 0 { f64::INFINITY } else { 1.0 },
+            };
+            let lo = rnd().abs() * 2.0;
+            let next = (lo, lo + rnd().abs() * 3.0);
+            let delta = 0.001 + rnd().abs() * 0.05;
+            let ours = feasible_x(&p, delta, next, &mut scratch);
+            let reference = feasible_x_pairwise(&p, delta, next);
+            assert_eq!(
+                ours.map(|(a, b)| (a.to_bits(), b.to_bits())),
+                reference.map(|(a, b)| (a.to_bits(), b.to_bits())),
+                "case {case}: {ours:?} vs {reference:?}"
+            );
+            if ours.is_some() {
+                some += 1;
+            } else {
+                none += 1;
+            }
+        }
+        assert!(
+            some > 1000 && none > 1000,
+            "{some} feasible, {none} infeasible"
+        );
+    }
 
     /// One joint moving 1 rad rest to rest under velocity and acceleration limits: at least the
     /// bang-coast-bang time of 1 rad, within a few per cent of it (the path is a smooth step, so
