@@ -31,6 +31,19 @@ use super::settings::{DynamicsSettings, Settings, TimingSettings};
 use super::stage::{Quantity, StageId};
 use crate::math::Pose;
 use crate::robot::dynamics::{Payload, last_body, rnea_with_last};
+
+/// [`super::retime::retime`] or [`super::retime::topp_ra`]: a time law along a joint path.
+type Law<T> = for<'l> fn(
+    &Model,
+    &mut Data,
+    &crate::math::spline::JointSpline,
+    &super::retime::Limits<'l>,
+    Option<&Payload>,
+    bool,
+    usize,
+    bool,
+    bool,
+) -> Result<T, super::retime::RetimeError>;
 use crate::robot::{Data, JointKind, Model};
 use crate::scene::Scene;
 use crate::scene::Shape;
@@ -320,25 +333,8 @@ impl DynamicsContext {
         tcp_from_object: &Pose,
         timing: &TimingSettings,
     ) -> Result<super::retime::Retiming, String> {
-        self.along(
-            model,
-            times,
-            joints,
-            tcp_from_object,
-            |path, limits, payload, torque| {
-                super::retime::retime(
-                    model,
-                    data,
-                    path,
-                    limits,
-                    payload,
-                    torque,
-                    timing.grid_points,
-                    timing.limit_jerk,
-                    timing.allow_faster,
-                )
-            },
-        )
+        let law: Law<_> = super::retime::retime;
+        self.along(model, data, times, joints, tcp_from_object, timing, law)
     }
 
     /// TOPP-RA alone along the same path and limits as [`Self::retime`] (no smooth law): what
@@ -352,41 +348,22 @@ impl DynamicsContext {
         tcp_from_object: &Pose,
         timing: &TimingSettings,
     ) -> Result<super::retime::Topp, String> {
-        self.along(
-            model,
-            times,
-            joints,
-            tcp_from_object,
-            |path, limits, payload, torque| {
-                super::retime::topp_ra(
-                    model,
-                    data,
-                    path,
-                    limits,
-                    payload,
-                    torque,
-                    timing.grid_points,
-                    timing.limit_jerk,
-                    timing.allow_faster,
-                )
-            },
-        )
+        let law: Law<_> = super::retime::topp_ra;
+        self.along(model, data, times, joints, tcp_from_object, timing, law)
     }
 
-    /// Runs `f` on the joint path through `joints` at `times` with the scaled limits, the
+    /// Runs `law` on the joint path through `joints` at `times` with the scaled limits, the
     /// payload at the TCP and whether torques are limited.
+    #[allow(clippy::too_many_arguments)]
     fn along<T>(
         &self,
         model: &Model,
+        data: &mut Data,
         times: &[f64],
         joints: &[Vec<f64>],
         tcp_from_object: &Pose,
-        f: impl FnOnce(
-            &crate::math::spline::JointSpline,
-            &super::retime::Limits<'_>,
-            Option<&Payload>,
-            bool,
-        ) -> Result<T, super::retime::RetimeError>,
+        timing: &TimingSettings,
+        law: Law<T>,
     ) -> Result<T, String> {
         let joints = crate::math::spline::unwrap_continuous(joints, &model.continuous_joints());
         let path =
@@ -405,7 +382,18 @@ impl DynamicsContext {
             jerk: &j,
             effort: &e,
         };
-        f(&path, &limits, payload.as_ref(), torque).map_err(|e| e.to_string())
+        law(
+            model,
+            data,
+            &path,
+            &limits,
+            payload.as_ref(),
+            torque,
+            timing.grid_points,
+            timing.limit_jerk,
+            timing.allow_faster,
+        )
+        .map_err(|e| e.to_string())
     }
 }
 
