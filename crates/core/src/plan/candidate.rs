@@ -331,7 +331,7 @@ pub struct CandidateTrace {
     /// IK rotation residual per solved waypoint (rad).
     pub ik_rot_err: Vec<f64>,
     /// σ_min(J_s) per waypoint (when a full joint trajectory exists; under
-    /// [`super::TraceDetail::Verdicts`] only when the singularity stage measured it).
+    /// [`TraceDetail::Verdicts`] only when the singularity stage measured it).
     pub sigma_min: Vec<f64>,
     /// κ(J_s) per waypoint.
     pub kappa: Vec<f64>,
@@ -528,4 +528,18 @@ pub fn row_pose(r: &[f64; 7]) -> crate::math::Pose {
 /// Pose as a row `[x, y, z, qx, qy, qz, qw]` with `w ≥ 0`.
 pub fn pose_row(p: &crate::math::Pose) -> [f64; 7] {
     p.to_row()
+}
+
+/// How much per-waypoint display data the gate fills in beyond what its stages measure.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TraceDetail {
+    /// Everything the recorder and the panel draw: σ_min and κ at every waypoint of every
+    /// complete joint trajectory (the singularity map), whichever stage rejected it.
+    #[default]
+    Full,
+    /// What the verdicts, the score, the selection, the refinement and a screening row read:
+    /// σ_min and κ only where the `singularity` stage measured them (a candidate rejected
+    /// before it keeps empty `sigma_min` / `kappa`). `physv2a screen` plans this way; its rows
+    /// are the same as with [`Self::Full`] (tested).
+    Verdicts,
 }

@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use super::candidate::{
-    CandidateTrace, DynamicsTrace, StageDetail, StageResult, Verdict, pose_row,
+    CandidateTrace, DynamicsTrace, StageDetail, StageResult, TraceDetail, Verdict, pose_row,
 };
 use super::settings::Settings;
 use super::stage::StageId;
@@ -938,7 +938,7 @@ pub fn evaluate(
     id: usize,
     grasp: &crate::scene::Grasp,
     all_stages: bool,
-    detail: super::TraceDetail,
+    detail: TraceDetail,
     clock: &mut StageClock,
 ) -> CandidateTrace {
     let tcp = clock.time(super::timing::Timing::Fuse, || {
@@ -980,7 +980,7 @@ pub fn evaluate(
     clock.time(super::timing::Timing::Stage(StageId::Continuity), || {
         st.ensure_steps()
     });
-    if detail == super::TraceDetail::Full {
+    if detail == TraceDetail::Full {
         clock.time(super::timing::Timing::Stage(StageId::Singularity), || {
             st.ensure_conditioning(data)
         });

@@ -26,11 +26,12 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+pub use candidate::TraceDetail;
 pub use context::{Pipeline, PlanContext};
 pub use gate::{GateContext, Shell, StageClock};
 pub use settings::{Home, Settings};
 pub use timing::{Timing, Timings};
-pub use trace::{CandidateTrace, Method, StageId, Trace, TraceDetail, Verdict};
+pub use trace::{CandidateTrace, Method, StageId, Trace, Verdict};
 
 use crate::reach::Gmm;
 use crate::robot::{Data, Model};

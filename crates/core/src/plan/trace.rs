@@ -389,17 +389,3 @@ impl Trace {
         self.selected_candidate().map(|c| c.tcp.as_slice())
     }
 }
-
-/// How much per-waypoint display data the gate fills in beyond what its stages measure.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum TraceDetail {
-    /// Everything the recorder and the panel draw: σ_min and κ at every waypoint of every
-    /// complete joint trajectory (the singularity map), whichever stage rejected it.
-    #[default]
-    Full,
-    /// What the verdicts, the score, the selection, the refinement and a screening row read:
-    /// σ_min and κ only where the `singularity` stage measured them (a candidate rejected
-    /// before it keeps empty `sigma_min` / `kappa`). `physv2a screen` plans this way; its rows
-    /// are the same as with [`Self::Full`] (tested).
-    Verdicts,
-}
