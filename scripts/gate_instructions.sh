@@ -2,7 +2,8 @@
 # Instructions the gate executes on a scene (default: the demo), counted by callgrind on one
 # thread: repeatable to the instruction for the same binary and inputs, whatever else this
 # machine is doing (wall-clock benchmarks on this VM vary by ±25 %). Prints the inclusive count
-# of `gate::evaluate` (every candidate, every stage) and of its main parts.
+# of `gate::evaluate` (every candidate, every stage) and of its main parts (the IK attempt, FK,
+# the eigenvalues and RNEA appear under their AVX versions' names where the CPU has AVX).
 # Needs valgrind (Debian's package; installed if missing).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,5 +15,5 @@ trap 'rm -f "$out"' EXIT
 valgrind --tool=callgrind --callgrind-out-file="$out" \
   "$CARGO_TARGET_DIR/release/physv2a" run "${1:-assets/scenes/demo.json}" --threads 1 >/dev/null 2>&1
 callgrind_annotate --inclusive=yes "$out" 2>/dev/null |
-  grep -E "gate::evaluate|solve_sequence|ik::attempt |kinematics::fk |sym6::eigenvalues|qgmm_stage|ik::dls_step" |
+  grep -E "gate::evaluate |solve_sequence |ik::attempt|kinematics::fk_chain|sym6::eigenvalues|qgmm_stage |gate::stage_dynamics |retime::topp_ra " |
   sed -E 's/ *\[.*\]$//'

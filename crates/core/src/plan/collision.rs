@@ -88,6 +88,29 @@ impl CollisionProbe {
             &mut self.gdata,
         )
     }
+
+    /// Whether no pair is closer than its requirement, for the configuration of the last FK
+    /// in `data`: [`Self::closest_after_fk`]`.is_none_or(|c| c.clearance() >= 0.0)` as a
+    /// decision query, which does not measure the pairs its bounds certify.
+    pub fn free_after_fk(
+        &mut self,
+        geometry: &GeometryModel,
+        setup: &CollisionSetup,
+        rule: &FrameRule,
+        data: &Data,
+    ) -> bool {
+        place_after_fk(geometry, data, &mut self.gdata);
+        any_below(
+            geometry,
+            setup,
+            self.held.as_ref(),
+            rule,
+            data,
+            &mut self.gdata,
+            0.0,
+        )
+        .is_none()
+    }
 }
 
 /// The checked link pairs: every pair of links with geometry, minus the adjacent ones, minus
@@ -263,20 +286,9 @@ impl CollisionContext {
     }
 
     /// True when no pair at waypoint `t` is closer than its requirement, for the
-    /// configuration of the last FK in `data`: a decision query, [`Self::closest_after_fk`]
-    /// `.is_none_or(|c| c.clearance() >= 0.0)` without measuring the pairs it certifies.
+    /// configuration of the last FK in `data` ([`CollisionProbe::free_after_fk`]).
     pub fn free_after_fk(&self, data: &Data, probe: &mut CollisionProbe, t: usize) -> bool {
-        place_after_fk(&self.geometry, data, &mut probe.gdata);
-        any_below(
-            &self.geometry,
-            &self.setup,
-            probe.held.as_ref(),
-            &self.rule(t),
-            data,
-            &mut probe.gdata,
-            0.0,
-        )
-        .is_none()
+        probe.free_after_fk(&self.geometry, &self.setup, &self.rule(t), data)
     }
 
     /// The table requirements at waypoint `t`.

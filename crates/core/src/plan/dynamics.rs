@@ -31,6 +31,9 @@ use super::settings::{DynamicsSettings, Settings, TimingSettings};
 use super::stage::{Quantity, StageId};
 use crate::math::Pose;
 use crate::robot::dynamics::{Payload, last_body, rnea_with_last};
+use crate::robot::{Data, JointKind, Model};
+use crate::scene::Scene;
+use crate::scene::Shape;
 
 /// [`super::retime::retime`] or [`super::retime::topp_ra`]: a time law along a joint path.
 type Law<T> = for<'l> fn(
@@ -44,9 +47,6 @@ type Law<T> = for<'l> fn(
     bool,
     bool,
 ) -> Result<T, super::retime::RetimeError>;
-use crate::robot::{Data, JointKind, Model};
-use crate::scene::Scene;
-use crate::scene::Shape;
 
 /// One quantity's limits, per joint (`None`: not checked for that joint).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -191,14 +191,8 @@ fn feasible_x(p: &Point, delta: f64, next: (f64, f64), scratch: &mut Lines) -> O
                     return None;
                 }
             } else if d > 0.0 {
-                // r / d ≥ xu when r ≥ xu d: then the quotient cannot lower xu, and the
-                // division (the LP's cost) is skipped. The margin covers the product's
-                // rounding, so a skipped pair is one the division would not have kept.
-                if !beyond(r, xu * d) {
-                    xu = xu.min(r / d);
-                }
-            } else if !beyond(r, xl * d) {
-                // r / d ≤ xl when r ≥ xl d (d < 0).
+                xu = xu.min(r / d);
+            } else {
                 xl = xl.max(r / d);
             }
         }
@@ -237,13 +231,6 @@ fn covered(a: (f64, f64), m: (f64, f64), c: (f64, f64)) -> bool {
     let y = (a.0 + a.1 * x).min(c.0 + c.1 * x);
     let ym = m.0 + m.1 * x;
     x.is_finite() && y - ym > 1e-9 * (1.0 + y.abs().max(ym.abs()))
-}
-
-/// Whether `r` certainly exceeds the exact product that `p` rounds (by far more than the
-/// product's rounding error; false for any NaN or infinity, so the caller then divides).
-#[inline(always)]
-fn beyond(r: f64, p: f64) -> bool {
-    r > p + 1e-12 * p.abs()
 }
 
 /// The largest `u` at `x` satisfying `p`'s rows and `x + 2Δu ≤ hi`.

@@ -24,6 +24,12 @@ pub struct GeometryData {
 }
 
 impl GeometryData {
+    /// Drops the swept check's extra requirements (back to the plain clearances).
+    pub(crate) fn clear_inflation(&mut self) {
+        self.inflate.iter_mut().for_each(|x| *x = 0.0);
+        self.inflate_object = 0.0;
+    }
+
     /// Buffers sized for `geometry`.
     pub fn new(geometry: &GeometryModel) -> Self {
         let n = geometry.bodies.len();

@@ -283,11 +283,12 @@ pub fn sweep_segment(
                 object.map(|_| gdata.inflate_object),
                 rule.object_table.is_some(),
             );
-            gdata.inflate.iter_mut().for_each(|x| *x = 0.0);
-            gdata.inflate_object = 0.0;
             if c - t >= CERTIFY_EPS {
+                gdata.clear_inflation();
                 return (None, 1);
             }
+            // Not certified: the loop's first interval is this whole segment at this
+            // placement, whose bounds `gdata` now holds.
         }
     }
     // Depth-first stack of (s0, s1, depth): at most MAX_DEPTH + 1 entries.
@@ -299,23 +300,23 @@ pub fn sweep_segment(
     while top > 0 {
         top -= 1;
         let (s0, s1, depth) = stack[top];
+        // Certify [s0, s1] first: every pair keeps its requirement plus how far its parties
+        // can move there (a static party: 0). Only an interval that is not certified needs the
+        // plain distances at s0. The whole segment from the caller's placement was placed and
+        // bounded above.
         if !(placed_start && s0 == 0.0 && depth == 0) {
             path.position(seg, s0, &mut scratch.q);
             place(model, geometry, data, gdata, &scratch.q);
+            for (j, e) in scratch.e.iter_mut().enumerate() {
+                *e = path.excursion(seg, j, s0, s1);
+            }
+            let object_centre = object.map(|o| data.tcp.mul(&o.tcp_from_core).pos);
+            radii.inflate(data, gdata, object_centre, &scratch.e);
         }
         evaluated += 1;
-        // Certify [s0, s1] first: every pair keeps its requirement plus how far its parties
-        // can move there (a static party: 0). Only an interval that is not certified needs the
-        // plain distances at s0.
-        for (j, e) in scratch.e.iter_mut().enumerate() {
-            *e = path.excursion(seg, j, s0, s1);
-        }
-        let object_centre = object.map(|o| data.tcp.mul(&o.tcp_from_core).pos);
-        radii.inflate(data, gdata, object_centre, &scratch.e);
         // A decision query: is any inflated clearance not positive?
         let violated = any_below(geometry, setup, object, rule, data, gdata, CERTIFY_EPS);
-        gdata.inflate.iter_mut().for_each(|x| *x = 0.0);
-        gdata.inflate_object = 0.0;
+        gdata.clear_inflation();
         if violated.is_none() {
             continue;
         }
