@@ -23,11 +23,17 @@
 //! interval's largest `s̈` at rest, when that is shorter ([`interval_times`]).
 //!
 //! **LP.** At a grid point every row with `u` bounds `u` from below or above by a line in `x`
-//! (`u ≥ α + β x` or `u ≤ α + β x`), so `x` is feasible where the upper envelope of the lower
-//! lines lies below the lower envelope of the upper ones: an interval whose ends are crossings
-//! of a line of each envelope. [`feasible_x`] keeps the lines on the envelopes (sorted by
-//! slope, [`upper_envelope`]) and takes the tightest crossing over their pairs, which is the
-//! same interval, bit for bit, as over every pair (tested against that).
+//! (`u ≥ α + β x` or `u ≤ α + β x`), so `x` is feasible where `L(x)`, the upper envelope of the
+//! lower lines, lies below `U(x)`, the lower envelope of the upper ones: an interval whose ends
+//! are crossings of a line of each, the tightest crossing over all pairs. `L − U` is convex and
+//! piecewise linear, and a lower line minus an upper line lies below it everywhere, so any pair
+//! active at a point outside the interval crosses between that point and the interval's end
+//! (or beyond it, never short of it): [`feasible_x`] walks to each end by Newton's method on
+//! `L − U`, one evaluation of the lines per step and a handful of steps, from `x`'s own bounds
+//! (from infinity, the lines that dominate there), and ends at the crossing of the pair active
+//! at the end, the tightest one. What that cannot settle (no `x` on one side, parallel active
+//! lines, rounding that stalls the walk) is decided over every pair. The result equals the
+//! pairwise LP's bit for bit on the random LPs of the unit test.
 //!
 //! **Smooth law.** TOPP-RA's `s̈` is piecewise constant, so its jerk is unbounded. The law the
 //! robot receives ([`QuinticLaw`]) is, per grid interval and joint, the quintic that matches
@@ -121,11 +127,30 @@ struct Row {
     hi: f64,
 }
 
-/// The constraints at one grid point, and `x`'s own bounds.
-#[derive(Clone, Debug, Default)]
-struct Point {
-    rows: Vec<Row>,
+/// The constraints of one grid interval (first-order interpolation, module docs): its first
+/// point's rows as they are, its far end's rows at `x + 2Δu` (`a + 2Δ b`), and `x`'s own
+/// bound at the first point.
+#[derive(Clone, Copy, Debug)]
+struct Point<'a> {
+    here: &'a [Row],
+    next: &'a [Row],
+    delta: f64,
     x_max: f64,
+}
+
+impl Point<'_> {
+    /// Every row of the interval.
+    #[inline]
+    fn rows(&self) -> impl Iterator<Item = Row> + '_ {
+        let d = self.delta;
+        self.here
+            .iter()
+            .copied()
+            .chain(self.next.iter().map(move |r| Row {
+                a: r.a + 2.0 * d * r.b,
+                ..*r
+            }))
+    }
 }
 
 /// Scratch lines `u = α + β x`: lower bounds, upper bounds.
@@ -133,19 +158,36 @@ type Lines = (Vec<(f64, f64)>, Vec<(f64, f64)>);
 
 /// The interval of `x ≥ 0` for which some `u` satisfies every row of `p` and `lo ≤ x + 2Δu ≤
 /// hi` (the step into the next controllable set), or `None`.
-fn feasible_x(p: &Point, delta: f64, next: (f64, f64), scratch: &mut Lines) -> Option<(f64, f64)> {
+fn feasible_x(p: Point<'_>, next: (f64, f64), scratch: &mut Lines) -> Option<(f64, f64)> {
+    let (xl, xu) = lines(p, next, scratch)?;
+    let (lower, upper) = scratch;
+    // Each end by Newton's method on the convex gap between the envelopes (module docs,
+    // **LP**); what it cannot settle, every pair of lines does.
+    match (
+        interval_end(lower, upper, xl, xu, true),
+        interval_end(lower, upper, xl, xu, false),
+    ) {
+        (Some(hi), Some(lo)) => (lo <= hi * (1.0 + 1e-12) + 1e-15).then_some((lo, hi.max(lo))),
+        _ => pairwise(lower, upper, xl, xu),
+    }
+}
+
+/// The rows of `p` and the step into `next` as lines bounding `u` from below and above (into
+/// `scratch`), and the bounds on `x` of the rows without `u`; `None` when one of those holds
+/// for no `x`.
+fn lines(p: Point<'_>, next: (f64, f64), scratch: &mut Lines) -> Option<(f64, f64)> {
     let (mut xl, mut xu) = (0.0_f64, p.x_max);
     // u ≥ α + β x (lower) and u ≤ α + β x (upper).
     let (lower, upper) = scratch;
     lower.clear();
     upper.clear();
     let step = Row {
-        a: 2.0 * delta,
+        a: 2.0 * p.delta,
         b: 1.0,
         lo: next.0,
         hi: next.1,
     };
-    for r in p.rows.iter().chain(std::iter::once(&step)) {
+    for r in p.rows().chain(std::iter::once(step)) {
         if r.a.abs() <= 1e-12 * (1.0 + r.b.abs()) {
             // lo ≤ b x ≤ hi.
             if r.b.abs() <= 1e-300 {
@@ -173,17 +215,117 @@ fn feasible_x(p: &Point, delta: f64, next: (f64, f64), scratch: &mut Lines) -> O
             upper.push((h / r.a, -r.b / r.a));
         }
     }
-    // Only lines on the envelopes can meet at the interval's ends (module docs, **LP**).
-    upper_envelope(lower);
-    for l in upper.iter_mut() {
-        *l = (-l.0, -l.1);
+    Some((xl, xu))
+}
+
+/// The line of `lines` largest (`top`) or smallest at `x`, and its value there; on an exact
+/// tie, the one of smaller slope when `smaller_slope`.
+#[inline]
+fn extreme_line(lines: &[(f64, f64)], x: f64, top: bool, smaller_slope: bool) -> (f64, usize) {
+    let mut best = (
+        if top {
+            f64::NEG_INFINITY
+        } else {
+            f64::INFINITY
+        },
+        usize::MAX,
+    );
+    for (k, &(a, b)) in lines.iter().enumerate() {
+        let v = a + b * x;
+        let better = if top { v > best.0 } else { v < best.0 };
+        if better || (v == best.0 && best.1 != usize::MAX && (b < lines[best.1].1) == smaller_slope)
+        {
+            best = (v, k);
+        }
     }
-    upper_envelope(upper);
-    for l in upper.iter_mut() {
-        *l = (-l.0, -l.1);
+    best
+}
+
+/// One end of the interval where `L(x) = max lower(x)` lies below `U(x) = min upper(x)` within
+/// `[xl, xu]`: the upper end (`upper_end`) from `xu` leftwards, the lower end from `xl`
+/// rightwards. `L − U` is convex and piecewise linear, so Newton's method on it from outside the
+/// interval never passes the end (the crossing of any lower line with any upper line that
+/// meets it from that side lies outside the interval, module docs) and reaches it in finitely
+/// many steps, at the crossing of the two lines active there — the pair whose crossing is the
+/// tightest, as over every pair. `None` when that cannot be settled here: no `x` at all on this
+/// side, parallel lines, an unbounded end, or rounding that stalls the iteration.
+fn interval_end(
+    lower: &[(f64, f64)],
+    upper: &[(f64, f64)],
+    xl: f64,
+    xu: f64,
+    upper_end: bool,
+) -> Option<f64> {
+    let mut x = if upper_end { xu } else { xl };
+    if x.is_nan() || xl > xu {
+        return None;
     }
-    for &(al, bl) in lower.iter() {
-        for &(au, bu) in upper.iter() {
+    if lower.is_empty() || upper.is_empty() {
+        return Some(x);
+    }
+    let mut last = (usize::MAX, usize::MAX);
+    if x == f64::INFINITY && upper_end {
+        // From infinity: the lines that dominate there, the steepest lower line and the
+        // flattest upper one (on equal slopes, the one that is higher, resp. lower).
+        let steep = |a: &(f64, f64), b: &(f64, f64)| a.1.total_cmp(&b.1).then(a.0.total_cmp(&b.0));
+        let li = (0..lower.len()).max_by(|&a, &b| steep(&lower[a], &lower[b]))?;
+        let ui = (0..upper.len()).min_by(|&a, &b| steep(&upper[a], &upper[b]))?;
+        let ((al, bl), (au, bu)) = (lower[li], upper[ui]);
+        let (d, r) = (bl - bu, au - al);
+        if d.abs() <= 1e-15 * (bl.abs() + bu.abs()).max(1e-300) {
+            return None;
+        }
+        if d < 0.0 {
+            // Every lower line rises slower than every upper one: no crossing bounds x above.
+            return Some(x);
+        }
+        x = r / d;
+        if !(x.is_finite() && x >= xl) {
+            return None;
+        }
+        last = (li, ui);
+    } else if !x.is_finite() {
+        return None;
+    }
+    // Every step makes another pair active: at most one per pair (a safety bound).
+    for _ in 0..=lower.len() * upper.len() {
+        // The one-sided slopes towards the interval: from the right, the lower envelope's
+        // smallest active slope and the upper envelope's largest.
+        let (lv, li) = extreme_line(lower, x, true, upper_end);
+        let (uv, ui) = extreme_line(upper, x, false, !upper_end);
+        if lv <= uv || (li, ui) == last {
+            // Feasible here, or the crossing of the active pair itself (rounding).
+            return Some(x);
+        }
+        let ((al, bl), (au, bu)) = (lower[li], upper[ui]);
+        let (d, r) = (bl - bu, au - al);
+        if d.abs() <= 1e-15 * (bl.abs() + bu.abs()).max(1e-300) || (d > 0.0) != upper_end {
+            return None;
+        }
+        let xn = r / d;
+        let progress = if upper_end {
+            xn < x && xn >= xl
+        } else {
+            xn > x && xn <= xu
+        };
+        if !progress {
+            return None;
+        }
+        x = xn;
+        last = (li, ui);
+    }
+    None
+}
+
+/// [`feasible_x`]'s interval from every pair of a lower and an upper line, within `[xl, xu]`.
+fn pairwise(
+    lower: &[(f64, f64)],
+    upper: &[(f64, f64)],
+    mut xl: f64,
+    mut xu: f64,
+) -> Option<(f64, f64)> {
+    for &(al, bl) in lower {
+        for &(au, bu) in upper {
             // al + bl x ≤ au + bu x.
             let (d, r) = (bl - bu, au - al);
             if d.abs() <= 1e-15 * (bl.abs() + bu.abs()).max(1e-300) {
@@ -200,44 +342,11 @@ fn feasible_x(p: &Point, delta: f64, next: (f64, f64), scratch: &mut Lines) -> O
     (xl <= xu * (1.0 + 1e-12) + 1e-15).then_some((xl, xu.max(xl)))
 }
 
-/// Keeps, of the lines `u = α + β x` (`(α, β)`), those that may lie on their upper envelope
-/// `max_k (α_k + β_k x)` over all `x`, sorted by slope: a line is dropped only when the lines
-/// beside it in slope order cover it at their meeting point by a clear margin, so a line the
-/// envelope touches (to rounding) is never dropped. [`feasible_x`]'s interval ends are
-/// crossings of the two envelopes, so the lines dropped cannot set them.
-fn upper_envelope(lines: &mut Vec<(f64, f64)>) {
-    if lines.len() <= 2 {
-        return;
-    }
-    lines.sort_unstable_by(|a, b| a.1.total_cmp(&b.1).then(a.0.total_cmp(&b.0)));
-    let mut k = 0;
-    for i in 0..lines.len() {
-        let c = lines[i];
-        while k >= 2 && covered(lines[k - 2], lines[k - 1], c) {
-            k -= 1;
-        }
-        lines[k] = c;
-        k += 1;
-    }
-    lines.truncate(k);
-}
-
-/// Whether line `m`, whose slope lies between `a`'s and `c`'s, is below `max(a, c)` everywhere
-/// by a clear margin: below both where they meet. False whenever that cannot be decided
-/// (parallel `a` and `c`, anything not finite).
-#[inline]
-fn covered(a: (f64, f64), m: (f64, f64), c: (f64, f64)) -> bool {
-    let x = (a.0 - c.0) / (c.1 - a.1);
-    let y = (a.0 + a.1 * x).min(c.0 + c.1 * x);
-    let ym = m.0 + m.1 * x;
-    x.is_finite() && y - ym > 1e-9 * (1.0 + y.abs().max(ym.abs()))
-}
-
 /// The largest `u` at `x` satisfying `p`'s rows and `x + 2Δu ≤ hi`.
-fn max_u(p: &Point, x: f64, delta: f64, hi: f64) -> f64 {
-    let mut u_hi = (hi - x) / (2.0 * delta);
+fn max_u(p: Point<'_>, x: f64, hi: f64) -> f64 {
+    let mut u_hi = (hi - x) / (2.0 * p.delta);
     let mut u_lo = f64::NEG_INFINITY;
-    for r in &p.rows {
+    for r in p.rows() {
         if r.a.abs() <= 1e-12 * (1.0 + r.b.abs()) {
             continue;
         }
@@ -422,7 +531,9 @@ pub fn topp_ra(
     let mut jk = vec![0.0; dof];
     let mut tq = Torques::new(dof);
     let last = last_body(model, payload);
-    let mut points = vec![Point::default(); n];
+    // Every grid point's rows, flat (the same number at every point), and `x`'s bound there.
+    let mut rows: Vec<Row> = Vec::new();
+    let mut x_max = vec![0.0; n];
     let mut bottleneck: Option<Bottleneck> = None;
     let mut note = |quantity: Quantity, j: usize, s: f64, k: f64| {
         if bottleneck.as_ref().is_none_or(|b| k > b.slowdown) {
@@ -439,18 +550,18 @@ pub fn topp_ra(
         path.position(seg, into, &mut q);
         path.velocity(seg, into, &mut dq);
         path.acceleration(seg, into, &mut ddq);
-        let p = &mut points[i];
         // ṡ ≤ 1: never faster than the video (unless `timing.allow_faster`).
-        p.x_max = if allow_faster { f64::INFINITY } else { 1.0 };
+        let xm = &mut x_max[i];
+        *xm = if allow_faster { f64::INFINITY } else { 1.0 };
         for j in 0..dof {
             if let Some(v) = limits.velocity[j]
                 && dq[j].abs() > 0.0
             {
-                p.x_max = p.x_max.min((v / dq[j]).powi(2));
+                *xm = xm.min((v / dq[j]).powi(2));
                 note(Quantity::Velocity, j, s, dq[j].abs() / v);
             }
             if let Some(a) = limits.acceleration[j] {
-                p.rows.push(Row {
+                rows.push(Row {
                     a: dq[j],
                     b: ddq[j],
                     lo: -a,
@@ -471,7 +582,7 @@ pub fn topp_ra(
                         nearest_frame(path, s)
                     )));
                 }
-                p.rows.push(Row {
+                rows.push(Row {
                     a: tq.a[j],
                     b: tq.b[j],
                     lo: -t - tq.c[j],
@@ -494,31 +605,23 @@ pub fn topp_ra(
     // First-order interpolation (toppra's default discretisation): interval i also keeps point
     // i + 1's constraints at x_{i+1} = x_i + 2Δu_i, so a point where q' = 0 (the path's ends)
     // cannot leave u unbounded over the interval.
-    for i in 0..n - 1 {
-        let next: Vec<Row> = points[i + 1]
-            .rows
-            .iter()
-            .map(|r| Row {
-                a: r.a + 2.0 * delta * r.b,
-                ..*r
-            })
-            .collect();
-        points[i].rows.extend(next);
-    }
+    let m = rows.len() / n;
+    let interval = |i: usize| Point {
+        here: &rows[i * m..(i + 1) * m],
+        next: &rows[(i + 1) * m..(i + 2) * m],
+        delta,
+        x_max: x_max[i],
+    };
     // Backward: controllable sets, the end at rest.
     let mut k_sets = vec![(0.0, 0.0); n];
-    let mut scratch = (
-        Vec::with_capacity(2 * dof + 1),
-        Vec::with_capacity(2 * dof + 1),
-    );
+    let mut scratch = (Vec::with_capacity(2 * m + 1), Vec::with_capacity(2 * m + 1));
     for i in (0..n - 1).rev() {
-        k_sets[i] =
-            feasible_x(&points[i], delta, k_sets[i + 1], &mut scratch).ok_or_else(|| {
-                RetimeError::Infeasible(format!(
-                    "no speed near frame {} reaches the end within the limits",
-                    nearest_frame(path, grid[i])
-                ))
-            })?;
+        k_sets[i] = feasible_x(interval(i), k_sets[i + 1], &mut scratch).ok_or_else(|| {
+            RetimeError::Infeasible(format!(
+                "no speed near frame {} reaches the end within the limits",
+                nearest_frame(path, grid[i])
+            ))
+        })?;
     }
     if k_sets[0].0 > 1e-12 * (1.0 + k_sets[0].1) {
         return Err(RetimeError::Infeasible(
@@ -528,10 +631,10 @@ pub fn topp_ra(
     // Forward: greedy from rest.
     let mut x = vec![0.0; n];
     for i in 0..n - 1 {
-        let u = max_u(&points[i], x[i], delta, k_sets[i + 1].1);
+        let u = max_u(interval(i), x[i], k_sets[i + 1].1);
         x[i + 1] = (x[i] + 2.0 * delta * u).clamp(k_sets[i + 1].0.max(0.0), k_sets[i + 1].1);
     }
-    let (t, rests) = interval_times(path, &grid, &points, &x, delta)?;
+    let (t, rests) = interval_times(path, &grid, interval, &x)?;
     Ok(Topp {
         video_duration_s: video,
         s: grid,
@@ -548,24 +651,25 @@ pub fn topp_ra(
 /// reaches) — a kink of the path, such as a tracker's jitter, that the grid cannot resolve —
 /// the rest-to-rest time `2 √(Δ / u₀)` under the interval's largest `s̈` at rest. Also returns
 /// those intervals.
-fn interval_times(
+fn interval_times<'a>(
     path: &JointSpline,
     grid: &[f64],
-    points: &[Point],
+    interval: impl Fn(usize) -> Point<'a>,
     x: &[f64],
-    delta: f64,
 ) -> Result<(Vec<f64>, Vec<usize>), RetimeError> {
     let n = x.len();
     let mut t = vec![0.0; n];
     let mut rests = Vec::new();
     for i in 0..n - 1 {
+        let p = interval(i);
+        let delta = p.delta;
         let den = x[i].sqrt() + x[i + 1].sqrt();
         let cruise = if den > 0.0 {
             2.0 * delta / den
         } else {
             f64::INFINITY
         };
-        let u0 = max_u(&points[i], 0.0, delta, f64::INFINITY);
+        let u0 = max_u(p, 0.0, f64::INFINITY);
         let rest = if u0 > 0.0 && u0.is_finite() && x[i].max(x[i + 1]) <= REST_FRACTION * u0 * delta
         {
             2.0 * (delta / u0).sqrt()
@@ -920,17 +1024,17 @@ mod tests {
     use super::*;
     use crate::robot::{Robot, TipChoice};
 
-    /// [`feasible_x`] over every pair of lines, without the envelopes (the LP as it was).
-    fn feasible_x_pairwise(p: &Point, delta: f64, next: (f64, f64)) -> Option<(f64, f64)> {
+    /// [`feasible_x`] over every pair of lines (the LP as it was), built on its own.
+    fn feasible_x_pairwise(p: Point<'_>, next: (f64, f64)) -> Option<(f64, f64)> {
         let (mut xl, mut xu) = (0.0_f64, p.x_max);
         let (mut lower, mut upper) = (Vec::new(), Vec::new());
         let step = Row {
-            a: 2.0 * delta,
+            a: 2.0 * p.delta,
             b: 1.0,
             lo: next.0,
             hi: next.1,
         };
-        for r in p.rows.iter().chain(std::iter::once(&step)) {
+        for r in p.rows().chain(std::iter::once(step)) {
             if r.a.abs() <= 1e-12 * (1.0 + r.b.abs()) {
                 if r.b.abs() <= 1e-300 {
                     if r.lo > 0.0 || r.hi < 0.0 {
@@ -974,13 +1078,13 @@ mod tests {
         (xl <= xu * (1.0 + 1e-12) + 1e-15).then_some((xl, xu.max(xl)))
     }
 
-    /// The LP over the envelopes (and with the divisions it skips) gives the same interval, bit
-    /// for bit, as over every pair: random two-sided rows shaped like TOPP-RA's (acceleration
+    /// Newton's method (with its pairwise fallback) gives the same interval, bit for bit, as
+    /// every pair, and settles nearly every feasible LP without the fallback: random two-sided rows shaped like TOPP-RA's (acceleration
     /// and torque rows of a 7-joint arm at a grid point and the next one), near-parallel and
     /// exactly parallel lines, rows without `u`, and steps into next sets of every size, the
     /// infeasible ones included.
     #[test]
-    fn the_envelope_lp_equals_the_pairwise_lp() {
+    fn newtons_lp_equals_the_pairwise_lp() {
         let mut s = 7_u64;
         let mut rnd = || {
             s = s
@@ -988,7 +1092,7 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         };
-        let (mut some, mut none) = (0, 0);
+        let (mut some, mut none, mut newton) = (0, 0, 0);
         let mut scratch = (Vec::new(), Vec::new());
         for case in 0..20_000 {
             let rows: Vec<Row> = (0..28)
@@ -1012,15 +1116,23 @@ mod tests {
                     }
                 })
                 .collect();
-            let p = Point {
-                rows,
-                x_max: if case % 3 == 0 { f64::INFINITY } else { 1.0 },
-            };
             let lo = rnd().abs() * 2.0;
             let next = (lo, lo + rnd().abs() * 3.0);
-            let delta = 0.001 + rnd().abs() * 0.05;
-            let ours = feasible_x(&p, delta, next, &mut scratch);
-            let reference = feasible_x_pairwise(&p, delta, next);
+            let p = Point {
+                here: &rows[..14],
+                next: &rows[14..],
+                delta: 0.001 + rnd().abs() * 0.05,
+                x_max: if case % 3 == 0 { f64::INFINITY } else { 1.0 },
+            };
+            let ours = feasible_x(p, next, &mut scratch);
+            let reference = feasible_x_pairwise(p, next);
+            if let Some((xl, xu)) = lines(p, next, &mut scratch) {
+                let (lower, upper) = &scratch;
+                let ends = [true, false].map(|e| interval_end(lower, upper, xl, xu, e));
+                if ends.iter().all(Option::is_some) {
+                    newton += 1;
+                }
+            }
             assert_eq!(
                 ours.map(|(a, b)| (a.to_bits(), b.to_bits())),
                 reference.map(|(a, b)| (a.to_bits(), b.to_bits())),
@@ -1032,10 +1144,12 @@ mod tests {
                 none += 1;
             }
         }
+        // Newton settles every feasible LP but a few (and no infeasible one: pairs decide those).
         assert!(
-            some > 1000 && none > 1000,
-            "{some} feasible, {none} infeasible"
+            some > 1000 && none > 1000 && newton > some * 9 / 10,
+            "{some} feasible, {none} infeasible, {newton} settled by Newton's method"
         );
+        println!("{some} feasible, {none} infeasible, {newton} settled by Newton's method");
     }
 
     /// One joint moving 1 rad rest to rest under velocity and acceleration limits: at least the
