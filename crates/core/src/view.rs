@@ -112,7 +112,7 @@ pub fn limit_use(
             let lim = (*lim)? * l.factor;
             (!series.is_empty()).then(|| {
                 series
-                    .iter()
+                    .rows()
                     .map(|row| row.get(j).map_or(f64::NAN, |x| x.abs() / lim))
                     .collect()
             })
@@ -171,7 +171,11 @@ mod tests {
             payload: "none".into(),
         };
         let d = DynamicsTrace {
-            acceleration: vec![vec![-2.5, 7.0], vec![5.0, 1.0]],
+            acceleration: crate::math::series::FrameSeries::from_rows(&[
+                vec![-2.5, 7.0],
+                vec![5.0, 1.0],
+            ])
+            .unwrap(),
             ..DynamicsTrace::default()
         };
         let u = super::limit_use(&info, &d, Quantity::Acceleration);

@@ -7,11 +7,13 @@
 //! - [`quat`]: quaternion canonicalisation to one hemisphere (the double-cover rule).
 //! - [`spd`]: SPD square root, inverse square root, log and the AIRM distance (Eq. 17, `eq:airm`).
 //! - [`spline`]: the clamped C² cubic joint path through waypoints (the path model).
+//! - [`series`]: per-frame, per-joint values stored flat ([`series::FrameSeries`]).
 //! - [`sym6`]: eigenvalues of a symmetric 6 × 6 matrix (no eigenvectors, no allocation).
 
 pub mod pose;
 pub mod quat;
 pub mod se3;
+pub mod series;
 pub mod so3;
 pub mod spd;
 pub mod spline;

@@ -4,6 +4,7 @@
 
 use std::collections::BTreeMap;
 
+use crate::math::series::FrameSeries;
 use serde::{Deserialize, Serialize};
 
 use super::stage::StageId;
@@ -434,15 +435,15 @@ impl DynamicsPeak {
 pub struct DynamicsTrace {
     /// Joint velocities (README "Dynamics and timing": central differences, at rest at both
     /// ends).
-    pub velocity: Vec<Vec<f64>>,
+    pub velocity: FrameSeries,
     /// Joint accelerations.
-    pub acceleration: Vec<Vec<f64>>,
+    pub acceleration: FrameSeries,
     /// Joint jerks.
-    pub jerk: Vec<Vec<f64>>,
+    pub jerk: FrameSeries,
     /// Joint torques (RNEA with the held object as payload; empty when the robot has no
     /// inertial data).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub torque: Vec<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "FrameSeries::is_empty")]
+    pub torque: FrameSeries,
     /// The peak of every quantity checked.
     pub peaks: Vec<DynamicsPeak>,
     /// With `timing.mode: retime`, for a trajectory the video's timing violates: the fastest

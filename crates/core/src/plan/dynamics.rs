@@ -30,6 +30,7 @@ use super::candidate::{StageDetail, StageResult};
 use super::settings::{DynamicsSettings, Settings, TimingSettings};
 use super::stage::{Quantity, StageId};
 use crate::math::Pose;
+use crate::math::series::FrameSeries;
 use crate::robot::dynamics::{Payload, last_body, rnea_with_last};
 use crate::robot::{Data, JointKind, Model};
 use crate::scene::Scene;
@@ -286,7 +287,7 @@ impl DynamicsContext {
             let payload = self.object.map(|p| p.moved(tcp_from_object));
             // The held object joins the last body once for the whole trajectory.
             let last = last_body(model, payload.as_ref());
-            tr.torque = vec![vec![0.0; model.dof()]; joints.len()];
+            tr.torque = FrameSeries::zeros(joints.len(), model.dof());
             for (k, q) in joints.iter().enumerate() {
                 rnea_with_last(
                     model,
@@ -438,9 +439,9 @@ pub fn classify_timing(
 }
 
 /// The largest `|x| / limit` of one quantity over frames and joints.
-fn peak(model: &Model, l: &QuantityLimits, series: &[Vec<f64>]) -> Option<DynamicsPeak> {
+fn peak(model: &Model, l: &QuantityLimits, series: &FrameSeries) -> Option<DynamicsPeak> {
     let mut best: Option<(f64, usize, usize)> = None;
-    for (k, row) in series.iter().enumerate() {
+    for (k, row) in series.rows().enumerate() {
         for (j, (x, lim)) in row.iter().zip(&l.limits).enumerate() {
             let Some(lim) = lim else { continue };
             // A non-finite value (degenerate time stamps) is the worst there is.
@@ -468,41 +469,47 @@ fn peak(model: &Model, l: &QuantityLimits, series: &[Vec<f64>]) -> Option<Dynami
 /// Velocities, accelerations and jerks of `joints` at `times` (module docs' scheme) into `tr`.
 pub fn differentiate(model: &Model, times: &[f64], joints: &[Vec<f64>], tr: &mut DynamicsTrace) {
     let (n, dof) = (joints.len(), model.dof());
-    let zeros = vec![vec![0.0; dof]; n];
-    tr.velocity.clone_from(&zeros);
-    tr.acceleration.clone_from(&zeros);
-    tr.jerk = zeros;
+    tr.velocity = FrameSeries::zeros(n, dof);
+    tr.acceleration = FrameSeries::zeros(n, dof);
+    tr.jerk = FrameSeries::zeros(n, dof);
     if n < 2 || times.len() != n {
         return;
     }
-    let diff = |j: usize, a: f64, b: f64| {
-        if model.joints[j].kind == JointKind::Continuous {
+    debug_assert!(joints.iter().all(|q| q.len() == dof));
+    let diff = |j: &crate::robot::Joint, a: f64, b: f64| {
+        if j.kind == JointKind::Continuous {
             crate::math::wrap_angle(b - a)
         } else {
             b - a
         }
     };
-    let h = |k: usize| times[k + 1] - times[k];
-    #[allow(clippy::needless_range_loop)]
+    // Frame by frame (the same operations, in the same order, as per joint).
+    for k in 1..n - 1 {
+        let (h0, h1) = (times[k] - times[k - 1], times[k + 1] - times[k]);
+        let (q0, q1, q2) = (&joints[k - 1], &joints[k], &joints[k + 1]);
+        let (v, a) = (&mut tr.velocity[k], &mut tr.acceleration[k]);
+        for (j, joint) in model.joints.iter().enumerate() {
+            let (d0, d1) = (diff(joint, q0[j], q1[j]), diff(joint, q1[j], q2[j]));
+            v[j] = (d0 + d1) / (h0 + h1);
+            a[j] = 2.0 * (d1 / h1 - d0 / h0) / (h0 + h1);
+        }
+    }
+    let (ha, hb) = (times[1] - times[0], times[n - 1] - times[n - 2]);
+    for (j, joint) in model.joints.iter().enumerate() {
+        tr.acceleration[0][j] = 2.0 * diff(joint, joints[0][j], joints[1][j]) / (ha * ha);
+        tr.acceleration[n - 1][j] =
+            2.0 * diff(joint, joints[n - 1][j], joints[n - 2][j]) / (hb * hb);
+    }
+    let acc = &tr.acceleration;
+    for k in 1..n - 1 {
+        let span = times[k + 1] - times[k - 1];
+        for ((x, a1), a0) in tr.jerk[k].iter_mut().zip(&acc[k + 1]).zip(&acc[k - 1]) {
+            *x = (a1 - a0) / span;
+        }
+    }
     for j in 0..dof {
-        for k in 1..n - 1 {
-            let (h0, h1) = (h(k - 1), h(k));
-            let (d0, d1) = (
-                diff(j, joints[k - 1][j], joints[k][j]),
-                diff(j, joints[k][j], joints[k + 1][j]),
-            );
-            tr.velocity[k][j] = (d0 + d1) / (h0 + h1);
-            tr.acceleration[k][j] = 2.0 * (d1 / h1 - d0 / h0) / (h0 + h1);
-        }
-        let (ha, hb) = (h(0), h(n - 2));
-        tr.acceleration[0][j] = 2.0 * diff(j, joints[0][j], joints[1][j]) / (ha * ha);
-        tr.acceleration[n - 1][j] = 2.0 * diff(j, joints[n - 1][j], joints[n - 2][j]) / (hb * hb);
-        for k in 1..n - 1 {
-            tr.jerk[k][j] = (tr.acceleration[k + 1][j] - tr.acceleration[k - 1][j])
-                / (times[k + 1] - times[k - 1]);
-        }
-        tr.jerk[0][j] = (tr.acceleration[1][j] - tr.acceleration[0][j]) / ha;
-        tr.jerk[n - 1][j] = (tr.acceleration[n - 1][j] - tr.acceleration[n - 2][j]) / hb;
+        tr.jerk[0][j] = (acc[1][j] - acc[0][j]) / ha;
+        tr.jerk[n - 1][j] = (acc[n - 1][j] - acc[n - 2][j]) / hb;
     }
 }
 
