@@ -297,6 +297,15 @@ pub fn sweep_segment(
     let mut top = 1;
     let mut evaluated = 0;
     let mut tentative = None;
+    // The `s` whose configuration `data`/`gdata` hold placed: an earlier half starts where its
+    // interval did and is popped right after it, so it is not placed again.
+    let mut placed_at = placed_start.then_some(0.0);
+    // The `s` whose configuration is known to touch nothing: the caller's first waypoint keeps
+    // every clearance (`start.clearance ≥ 0`, under the same rule), and a contact check that
+    // found nothing holds for the later intervals from the same `s`.
+    let mut free_at = start
+        .filter(|st| placed_start && st.clearance >= 0.0)
+        .map(|_| 0.0);
     while top > 0 {
         top -= 1;
         let (s0, s1, depth) = stack[top];
@@ -305,8 +314,11 @@ pub fn sweep_segment(
         // plain distances at s0. The whole segment from the caller's placement was placed and
         // bounded above.
         if !(placed_start && s0 == 0.0 && depth == 0) {
-            path.position(seg, s0, &mut scratch.q);
-            place(model, geometry, data, gdata, &scratch.q);
+            if placed_at != Some(s0) {
+                path.position(seg, s0, &mut scratch.q);
+                place(model, geometry, data, gdata, &scratch.q);
+                placed_at = Some(s0);
+            }
             for (j, e) in scratch.e.iter_mut().enumerate() {
                 *e = path.excursion(seg, j, s0, s1);
             }
@@ -321,11 +333,12 @@ pub fn sweep_segment(
             continue;
         }
         // A contact at s0 (another decision query), reported by its closest pair.
-        if any_below(geometry, setup, object, rule, data, gdata, 0.0).is_some() {
-            let w = closest(geometry, setup, object, rule, data, gdata);
-            if let Some(w) = w {
-                return (Some(SweptContact { s: s0, closest: w }), evaluated);
-            }
+        if free_at == Some(s0)
+            || any_below(geometry, setup, object, rule, data, gdata, 0.0).is_none()
+        {
+            free_at = Some(s0);
+        } else if let Some(w) = closest(geometry, setup, object, rule, data, gdata) {
+            return (Some(SweptContact { s: s0, closest: w }), evaluated);
         }
         if depth >= MAX_DEPTH {
             // Within a fraction of a micrometre of touching (the time of first contact, as
