@@ -200,24 +200,14 @@ pub fn read_text(path: &Path) -> Result<String> {
 /// Parses JSON text into `T`, naming `src` and the JSON path of the first problem. Beyond
 /// serde's own checks (types, unknown keys where `deny_unknown_fields`, serde_json's nesting
 /// limit of 128), an object written positionally as an array — which serde's derived
-/// deserializers accept — is refused: every struct in our files has named keys.
+/// deserializers accept — is refused: every struct in our files has named keys. The
+/// [`crate::named_keys`] adapter refuses it as it is read; for the parts of `T` serde buffers
+/// first (flattened, untagged, internally tagged), the input is also compared with what was read.
 pub fn parse_json<T>(text: &str, src: &str) -> Result<T>
 where
     T: serde::de::DeserializeOwned + serde::Serialize,
 {
-    let de = &mut serde_json::Deserializer::from_str(text);
-    let v: T = serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        Error::invalid(
-            src,
-            if path == "." {
-                "(document)".to_owned()
-            } else {
-                path
-            },
-            e.into_inner().to_string(),
-        )
-    })?;
+    let v: T = parse_json_named(text, src)?;
     let input: serde_json::Value =
         serde_json::from_str(text).map_err(|e| Error::invalid(src, "(document)", e.to_string()))?;
     let ours =
@@ -230,9 +220,37 @@ where
             } else {
                 path
             },
-            "is a JSON array where an object with named keys is expected",
+            crate::named_keys::POSITIONAL,
         )
     })?;
+    Ok(v)
+}
+
+/// [`parse_json`] for a type serde reads without buffering any part of it (no
+/// `#[serde(flatten)]`, `untagged` or internally tagged type anywhere inside): the
+/// [`crate::named_keys`] adapter alone then sees every struct, and the input is parsed once.
+pub fn parse_json_named<T>(text: &str, src: &str) -> Result<T>
+where
+    T: serde::de::DeserializeOwned,
+{
+    let invalid = |e: serde_path_to_error::Error<serde_json::Error>| {
+        let path = e.path().to_string();
+        Error::invalid(
+            src,
+            if path == "." {
+                "(document)".to_owned()
+            } else {
+                path
+            },
+            e.into_inner().to_string(),
+        )
+    };
+    let mut de = serde_json::Deserializer::from_str(text);
+    let v: T =
+        serde_path_to_error::deserialize(crate::named_keys::NamedKeys(&mut de)).map_err(invalid)?;
+    // Nothing but whitespace after the document.
+    de.end()
+        .map_err(|e| Error::invalid(src, "(document)", e.to_string()))?;
     Ok(v)
 }
 
@@ -316,6 +334,42 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("[1]"), "{e}");
+        // The adapter alone: nested, inside an option and an enum's struct variant, and
+        // nothing after the document.
+        #[derive(Debug, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Outer {
+            p: Option<P>,
+            e: Vec<E>,
+        }
+        #[derive(Debug, serde::Deserialize)]
+        #[serde(rename_all = "snake_case")]
+        enum E {
+            S { x: f64 },
+            T(f64, f64),
+        }
+        let ok = r#"{"p": {"a": 1, "b": [2]}, "e": [{"s": {"x": 1}}, {"t": [1, 2]}]}"#;
+        let o = parse_json_named::<Outer>(ok, "f").unwrap();
+        assert_eq!(o.p.map(|p| (p.a, p.b)), Some((1.0, vec![2.0])));
+        assert!(
+            matches!(o.e[..], [E::S { x }, E::T(a, b)] if (x, a, b) == (1.0, 1.0, 2.0)),
+            "{:?}",
+            o.e
+        );
+        for (bad, path) in [
+            (r#"{"p": [1, [2]], "e": []}"#, "p"),
+            (r#"{"p": null, "e": [{"t": [1, 2]}, {"s": [1]}]}"#, "e[1]"),
+            ("[null, []]", "(document)"),
+        ] {
+            let e = parse_json_named::<Outer>(bad, "f.json")
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("named keys") && e.contains(path), "{bad}: {e}");
+        }
+        let e = parse_json_named::<P>(r#"{"a": 1, "b": []} x"#, "f")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("trailing"), "{e}");
     }
 
     #[test]

@@ -37,6 +37,7 @@ pub mod files;
 pub mod io;
 pub mod limits;
 pub mod math;
+mod named_keys;
 pub mod plan;
 pub mod reach;
 pub mod robot;

@@ -375,7 +375,8 @@ pub fn pose_from_file(
 impl Scene {
     /// Parses and validates scene text; `src` names the file in errors.
     pub fn parse(text: &str, src: &str) -> Result<Self> {
-        let file: SceneFile = crate::io::parse_json(text, src)?;
+        // Nothing in a scene file is flattened, untagged or internally tagged.
+        let file: SceneFile = crate::io::parse_json_named(text, src)?;
         let stem = std::path::Path::new(src)
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
