@@ -304,3 +304,60 @@ fn a_candidate_does_not_depend_on_what_its_worker_evaluated_before() {
         }
     }
 }
+
+#[test]
+fn the_qgmm_verdict_alone_is_the_stages() {
+    // `gate::qgmm_passes` (the diagnosis' early exit) decides as `qgmm_stage` does, on every
+    // candidate of the shipped scenes and on their grasps read as wxyz (which mostly fail).
+    use physv2a_core::plan::gate::{self, GateContext};
+    let s = Settings::default();
+    let (mut pass, mut fail) = (0, 0);
+    for name in ["demo", "book", "bowl", "peg"] {
+        let sc = shipped(name);
+        let pc = plan::PlanContext::load(
+            &sc,
+            std::path::Path::new("."),
+            "test",
+            &s,
+            "test",
+            &physv2a_core::robot::collision::MeshSearch::from_env(),
+        )
+        .unwrap();
+        let model = &pc.model;
+        let ctx = GateContext {
+            model,
+            gmm: &pc.gmm,
+            tau: pc.qgmm.threshold,
+            settings: &s,
+            shell: pc.shell,
+            table_z: sc.file.table_z,
+            times: &sc.times,
+            object: &sc.object,
+            home: pc.home.clone(),
+            wrist: physv2a_core::robot::culprit::SphericalWrist::detect(model),
+            dynamics: plan::dynamics::DynamicsContext::for_settings(model, &s, &sc, "test")
+                .unwrap(),
+            collision: None,
+        };
+        for g in &sc.grasps {
+            let r = g.pose.rot;
+            // The same rotation with its quaternion read in the other order.
+            let q = nalgebra::UnitQuaternion::from_matrix(&r);
+            let swapped = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                q.i, q.j, q.k, q.w,
+            ));
+            for rot in [r, *swapped.to_rotation_matrix().matrix()] {
+                let pose = Pose::new(rot, g.pose.pos);
+                let tcp = plan::fuse::fuse(&sc.object, &pose);
+                let stage = gate::qgmm_stage(&ctx, &tcp).0.passed;
+                assert_eq!(gate::qgmm_passes(&ctx, &tcp), stage, "{name}");
+                if stage {
+                    pass += 1;
+                } else {
+                    fail += 1;
+                }
+            }
+        }
+    }
+    assert!(pass > 20 && fail > 20, "{pass} pass, {fail} fail");
+}

@@ -11,7 +11,7 @@
 //! `--tcp-offset`), and whether most candidates that reach `collision` fail it with a tool
 //! body (a TCP at the flange, short of the fingertips).
 
-use super::gate::{GateContext, qgmm_stage, workspace_stage};
+use super::gate::{GateContext, qgmm_passes, workspace_stage};
 use super::trace::{CandidateTrace, Diagnosis, DiagnosisFinding, StageId};
 use crate::math::{Mat3, Pose, Vec3, quat};
 use crate::robot::{self, Data, IkOptions};
@@ -39,7 +39,7 @@ fn early_pass(ctx: &GateContext<'_>, data: &mut Data, object: &[Pose], grasps: &
         .iter()
         .filter(|g| {
             let tcp = super::fuse::fuse(object, g);
-            if !workspace_stage(ctx, &tcp).passed || !qgmm_stage(ctx, &tcp).0.passed {
+            if !workspace_stage(ctx, &tcp).passed || !qgmm_passes(ctx, &tcp) {
                 return false;
             }
             let r = robot::solve_into(ctx.model, data, &tcp[0], &ctx.home, &opts, &mut q);

@@ -292,6 +292,12 @@ pub fn qgmm_stage(ctx: &GateContext<'_>, tcp: &[Pose]) -> (StageResult, Vec<f64>
     (r, ll)
 }
 
+/// [`qgmm_stage`]'s verdict alone: whether no waypoint's log-likelihood is below τ, stopping at
+/// the first that is.
+pub fn qgmm_passes(ctx: &GateContext<'_>, tcp: &[Pose]) -> bool {
+    !tcp.iter().any(|p| ctx.gmm.log_likelihood_pose(p) < ctx.tau)
+}
+
 fn ik_stage(
     stage: StageId,
     pos: f64,
