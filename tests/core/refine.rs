@@ -227,7 +227,7 @@ fn unrefined_methods_report_metrics_with_no_adjustment() {
 fn a_candidate_does_not_depend_on_what_its_worker_evaluated_before() {
     // Rayon hands candidates to workers in a timing-dependent order; each worker reuses one
     // `Data`. A result must not depend on that scratch's history.
-    use physv2a_core::plan::gate::{self, GateContext, StageClock};
+    use physv2a_core::plan::gate::{self, StageClock};
     for name in ["bowl", "tray"] {
         let sc = shipped(name);
         for all in [false, true] {
@@ -235,40 +235,9 @@ fn a_candidate_does_not_depend_on_what_its_worker_evaluated_before() {
                 all_stages: all,
                 ..Settings::default()
             };
-            let pc = plan::PlanContext::load(
-                &sc,
-                std::path::Path::new("."),
-                "test",
-                &s,
-                "test",
-                &physv2a_core::robot::collision::MeshSearch::from_env(),
-            )
-            .unwrap();
+            let pc = plan_context(&sc, &s);
             let model = &pc.model;
-            let ctx = GateContext {
-                model,
-                gmm: &pc.gmm,
-                tau: pc.qgmm.threshold,
-                settings: &s,
-                shell: pc.shell,
-                table_z: sc.file.table_z,
-                times: &sc.times,
-                object: &sc.object,
-                home: pc.home.clone(),
-                wrist: physv2a_core::robot::culprit::SphericalWrist::detect(model),
-                dynamics: plan::dynamics::DynamicsContext::for_settings(model, &s, &sc, "test")
-                    .unwrap(),
-                collision: plan::collision::CollisionContext::new(
-                    model,
-                    &pc.geometry,
-                    &s,
-                    &sc,
-                    sc.file.table_z,
-                    &pc.home,
-                    "test",
-                )
-                .unwrap(),
-            };
+            let ctx = gate_context(&pc, &sc, &s, true);
             let fresh: Vec<_> = sc
                 .grasps
                 .iter()
@@ -309,36 +278,13 @@ fn a_candidate_does_not_depend_on_what_its_worker_evaluated_before() {
 fn the_qgmm_verdict_alone_is_the_stages() {
     // `gate::qgmm_passes` (the diagnosis' early exit) decides as `qgmm_stage` does, on every
     // candidate of the shipped scenes and on their grasps read as wxyz (which mostly fail).
-    use physv2a_core::plan::gate::{self, GateContext};
+    use physv2a_core::plan::gate;
     let s = Settings::default();
     let (mut pass, mut fail) = (0, 0);
     for name in ["demo", "book", "bowl", "peg"] {
         let sc = shipped(name);
-        let pc = plan::PlanContext::load(
-            &sc,
-            std::path::Path::new("."),
-            "test",
-            &s,
-            "test",
-            &physv2a_core::robot::collision::MeshSearch::from_env(),
-        )
-        .unwrap();
-        let model = &pc.model;
-        let ctx = GateContext {
-            model,
-            gmm: &pc.gmm,
-            tau: pc.qgmm.threshold,
-            settings: &s,
-            shell: pc.shell,
-            table_z: sc.file.table_z,
-            times: &sc.times,
-            object: &sc.object,
-            home: pc.home.clone(),
-            wrist: physv2a_core::robot::culprit::SphericalWrist::detect(model),
-            dynamics: plan::dynamics::DynamicsContext::for_settings(model, &s, &sc, "test")
-                .unwrap(),
-            collision: None,
-        };
+        let pc = plan_context(&sc, &s);
+        let ctx = gate_context(&pc, &sc, &s, false);
         for g in &sc.grasps {
             let r = g.pose.rot;
             // The same rotation with its quaternion read in the other order.
@@ -360,4 +306,48 @@ fn the_qgmm_verdict_alone_is_the_stages() {
         }
     }
     assert!(pass > 20 && fail > 20, "{pass} pass, {fail} fail");
+}
+
+/// The robot's planning context for `sc` under `s`.
+fn plan_context(sc: &Scene, s: &Settings) -> plan::PlanContext {
+    let meshes = physv2a_core::robot::collision::MeshSearch::from_env();
+    plan::PlanContext::load(sc, std::path::Path::new("."), "test", s, "test", &meshes).unwrap()
+}
+
+/// The gate's shared inputs for `sc` under `s`, as the planner builds them (the collision
+/// stage's context only with `collision`).
+fn gate_context<'a>(
+    pc: &'a plan::PlanContext,
+    sc: &'a Scene,
+    s: &'a Settings,
+    collision: bool,
+) -> plan::GateContext<'a> {
+    let model = &pc.model;
+    plan::GateContext {
+        model,
+        gmm: &pc.gmm,
+        tau: pc.qgmm.threshold,
+        settings: s,
+        shell: pc.shell,
+        table_z: sc.file.table_z,
+        times: &sc.times,
+        object: &sc.object,
+        home: pc.home.clone(),
+        wrist: physv2a_core::robot::culprit::SphericalWrist::detect(model),
+        dynamics: plan::dynamics::DynamicsContext::for_settings(model, s, sc, "test").unwrap(),
+        collision: if collision {
+            plan::collision::CollisionContext::new(
+                model,
+                &pc.geometry,
+                s,
+                sc,
+                sc.file.table_z,
+                &pc.home,
+                "test",
+            )
+            .unwrap()
+        } else {
+            None
+        },
+    }
 }
