@@ -5,9 +5,9 @@
 //! [`NamedKeys`] wraps a deserializer and every deserializer, visitor, seed and access it hands
 //! on, so it sees every struct the input holds — except those serde buffers first (the fields of
 //! a `#[serde(flatten)]`, `untagged` or internally tagged type are deserialized from serde's own
-//! buffer, which it does not wrap). [`crate::io::parse_json`] therefore also compares the input
-//! with what it read; [`crate::io::parse_json_named`] relies on this adapter alone, for types
-//! without such parts.
+//! buffer, which it does not wrap). The JSON readers of the `io` module build on it: the general
+//! one also compares the input with what it read, the one for types without such parts relies
+//! on this adapter alone.
 
 use std::fmt;
 

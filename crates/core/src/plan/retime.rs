@@ -1024,58 +1024,11 @@ mod tests {
     use super::*;
     use crate::robot::{Robot, TipChoice};
 
-    /// [`feasible_x`] over every pair of lines (the LP as it was), built on its own.
+    /// [`feasible_x`] over every pair of lines (the LP as it was).
     fn feasible_x_pairwise(p: Point<'_>, next: (f64, f64)) -> Option<(f64, f64)> {
-        let (mut xl, mut xu) = (0.0_f64, p.x_max);
-        let (mut lower, mut upper) = (Vec::new(), Vec::new());
-        let step = Row {
-            a: 2.0 * p.delta,
-            b: 1.0,
-            lo: next.0,
-            hi: next.1,
-        };
-        for r in p.rows().chain(std::iter::once(step)) {
-            if r.a.abs() <= 1e-12 * (1.0 + r.b.abs()) {
-                if r.b.abs() <= 1e-300 {
-                    if r.lo > 0.0 || r.hi < 0.0 {
-                        return None;
-                    }
-                } else if r.b > 0.0 {
-                    xl = xl.max(r.lo / r.b);
-                    xu = xu.min(r.hi / r.b);
-                } else {
-                    xl = xl.max(r.hi / r.b);
-                    xu = xu.min(r.lo / r.b);
-                }
-                continue;
-            }
-            let (l, h) = if r.a > 0.0 {
-                (r.lo, r.hi)
-            } else {
-                (r.hi, r.lo)
-            };
-            if l.is_finite() {
-                lower.push((l / r.a, -r.b / r.a));
-            }
-            if h.is_finite() {
-                upper.push((h / r.a, -r.b / r.a));
-            }
-        }
-        for &(al, bl) in &lower {
-            for &(au, bu) in &upper {
-                let (d, r) = (bl - bu, au - al);
-                if d.abs() <= 1e-15 * (bl.abs() + bu.abs()).max(1e-300) {
-                    if r < -1e-12 * (al.abs() + au.abs()).max(1.0) {
-                        return None;
-                    }
-                } else if d > 0.0 {
-                    xu = xu.min(r / d);
-                } else {
-                    xl = xl.max(r / d);
-                }
-            }
-        }
-        (xl <= xu * (1.0 + 1e-12) + 1e-15).then_some((xl, xu.max(xl)))
+        let mut scratch = (Vec::new(), Vec::new());
+        let (xl, xu) = lines(p, next, &mut scratch)?;
+        pairwise(&scratch.0, &scratch.1, xl, xu)
     }
 
     /// Newton's method (with its pairwise fallback) gives the same interval, bit for bit, as
