@@ -67,34 +67,45 @@ impl JointSpline {
             });
         }
         let h: Vec<f64> = (0..segs).map(|i| times[i + 1] - times[i]).collect();
-        // Thomas algorithm scratch: sub/diag/super diagonals are the same for every joint.
-        let (mut cp, mut dp, mut m) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        // Row i: a_i M_{i-1} + b_i M_i + c_i M_{i+1} = r_i; the sub, main and super diagonals
+        // are the same for every joint, and so are the Thomas algorithm's `c'` and pivots.
+        let diagonals = |i: usize| -> (f64, f64, f64) {
+            if i == 0 {
+                (0.0, 2.0 * h[0], h[0])
+            } else if i == segs {
+                (h[segs - 1], 2.0 * h[segs - 1], 0.0)
+            } else {
+                (h[i - 1], 2.0 * (h[i - 1] + h[i]), h[i])
+            }
+        };
+        let (mut cp, mut den) = (vec![0.0; n], vec![0.0; n]);
+        let (_, b0, c0) = diagonals(0);
+        cp[0] = c0 / b0;
+        den[0] = b0;
+        for i in 1..n {
+            let (a, b, c) = diagonals(i);
+            den[i] = b - a * cp[i - 1];
+            cp[i] = c / den[i];
+        }
+        let (mut slope, mut dp, mut m) = (vec![0.0; segs], vec![0.0; n], vec![0.0; n]);
         for j in 0..dof {
             let y = |i: usize| waypoints[i][j];
-            let slope = |i: usize| (y(i + 1) - y(i)) / h[i];
-            // Row i: a_i M_{i-1} + b_i M_i + c_i M_{i+1} = r_i.
-            let row = |i: usize| -> (f64, f64, f64, f64) {
+            for (i, s) in slope.iter_mut().enumerate() {
+                *s = (y(i + 1) - y(i)) / h[i];
+            }
+            let rhs = |i: usize| -> f64 {
                 if i == 0 {
-                    (0.0, 2.0 * h[0], h[0], 6.0 * slope(0))
+                    6.0 * slope[0]
                 } else if i == segs {
-                    (h[segs - 1], 2.0 * h[segs - 1], 0.0, -6.0 * slope(segs - 1))
+                    -6.0 * slope[segs - 1]
                 } else {
-                    (
-                        h[i - 1],
-                        2.0 * (h[i - 1] + h[i]),
-                        h[i],
-                        6.0 * (slope(i) - slope(i - 1)),
-                    )
+                    6.0 * (slope[i] - slope[i - 1])
                 }
             };
-            let (_, b0, c0, r0) = row(0);
-            cp[0] = c0 / b0;
-            dp[0] = r0 / b0;
+            dp[0] = rhs(0) / den[0];
             for i in 1..n {
-                let (a, b, c, r) = row(i);
-                let den = b - a * cp[i - 1];
-                cp[i] = c / den;
-                dp[i] = (r - a * dp[i - 1]) / den;
+                let (a, _, _) = diagonals(i);
+                dp[i] = (rhs(i) - a * dp[i - 1]) / den[i];
             }
             m[n - 1] = dp[n - 1];
             for i in (0..n - 1).rev() {
@@ -104,7 +115,7 @@ impl JointSpline {
                 let hi = h[i];
                 coef[i * dof + j] = [
                     y(i),
-                    slope(i) - hi * (2.0 * m[i] + m[i + 1]) / 6.0,
+                    slope[i] - hi * (2.0 * m[i] + m[i + 1]) / 6.0,
                     0.5 * m[i],
                     (m[i + 1] - m[i]) / (6.0 * hi),
                 ];

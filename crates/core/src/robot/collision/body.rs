@@ -197,6 +197,9 @@ pub struct Body {
     pub(crate) bound_center: Vec3,
     #[serde(skip)]
     pub(crate) bound_radius: f64,
+    /// Internal: the core's bounding box in the core frame (min, max corners).
+    #[serde(skip)]
+    pub(crate) local_box: (Vec3, Vec3),
 }
 
 impl Body {

@@ -35,6 +35,8 @@ pub struct HeldObject {
     /// TCP frame → the object's core frame.
     pub(crate) tcp_from_core: Pose,
     pub(crate) bound_radius: f64,
+    /// The core's bounding box in the core frame (min, max corners).
+    pub(crate) local_box: (Vec3, Vec3),
 }
 
 impl HeldObject {
@@ -47,6 +49,7 @@ impl HeldObject {
             )),
             tcp_from_core: tcp_from_object,
             bound_radius: h.norm(),
+            local_box: (-h, h),
         }
     }
 
@@ -60,6 +63,10 @@ impl HeldObject {
                 Vec3::zeros(),
             )),
             bound_radius: (0.25 * height * height + r * r).sqrt(),
+            local_box: (
+                Vec3::new(-r, -0.5 * height, -r),
+                Vec3::new(r, 0.5 * height, r),
+            ),
         }
     }
 }
@@ -240,6 +247,7 @@ pub fn place(
 /// The body poses from the joint frames of the last FK in `data`.
 #[inline]
 pub fn place_after_fk(geometry: &GeometryModel, data: &Data, gdata: &mut GeometryData) {
+    gdata.memo.clear();
     for ((b, pose), c) in geometry
         .bodies
         .iter()
@@ -325,8 +333,186 @@ pub fn any_below(
     search(geometry, setup, object, rule, data, gdata, below, true)
 }
 
+/// How far each moving party can travel over an interval: the swept check's per-body extra
+/// requirement ([`GeometryData`]'s inflation), asked for lazily by [`any_below_moving`].
+pub(crate) trait Motion {
+    /// A cheap bound never below [`Motion::tight`], for body `b` (`None`: the held object).
+    fn loose(&self, b: Option<usize>) -> f64;
+    /// The bound the decision uses, for body `b` (`None`: the held object), from the
+    /// configuration placed in `data` and `centers` (the bodies' bounding-sphere centres).
+    fn tight(&mut self, b: Option<usize>, data: &Data, centers: &[Vec3]) -> f64;
+}
+
+/// `a < b`, as a predicate (a NaN bound is never below).
+#[inline]
+fn lt(a: f64, b: f64) -> bool {
+    a < b
+}
+
+/// Whether some pair's clearance is below `below` once each moving party's requirement grows
+/// by how far it can travel (`motion`): the same decision as [`any_below`] with every body's
+/// inflation set to `motion`'s tight bound, pair for pair the same bounds and exact queries,
+/// without computing a tight bound where the loose one already certifies the pair, and
+/// without measuring again a pair the placement's memo holds (the exact queries since the last
+/// [`place`], with the same setup and held object: the waypoint check's [`closest`]). The
+/// inflation in `gdata` is not used.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn any_below_moving(
+    geometry: &GeometryModel,
+    setup: &CollisionSetup,
+    object: Option<&HeldObject>,
+    rule: &FrameRule,
+    data: &Data,
+    gdata: &mut GeometryData,
+    below: f64,
+    motion: &mut impl Motion,
+) -> bool {
+    let bodies = &geometry.bodies;
+    let mut memo = std::mem::take(&mut gdata.memo);
+    let g: &GeometryData = gdata;
+    let object_pose = object.map(|o| data.tcp.mul(&o.tcp_from_core));
+    let held = object.zip(object_pose.as_ref());
+    // Whether the pair keeps less than `required` + `below`, by the memo or an exact query
+    // capped as `any_below` caps it.
+    let mut violated = |check: Check, required: f64| -> bool {
+        let cap = below + required;
+        let s = match memo.iter().find(|m| m.0 == check) {
+            Some(&(_, _, Some(s))) => Some(s),
+            Some(&(_, c0, None)) if c0 >= cap => None,
+            _ => {
+                let s = measure(geometry, setup, held, g, check, cap).map(|m| m.2);
+                note(&mut memo, check, cap, s);
+                s
+            }
+        };
+        s.is_some_and(|s| s.distance - required < below)
+    };
+    let found = 'search: {
+        for &i in &setup.table_bodies {
+            let b = &bodies[i];
+            let base = if b.tool {
+                rule.tool_table
+            } else {
+                setup.table_margin
+            };
+            let lb = g.centers[i].z - b.bound_radius - setup.table_z;
+            if !lt(lb - (base + motion.loose(Some(i))), below) {
+                continue;
+            }
+            let required = base + motion.tight(Some(i), data, &g.centers);
+            if lt(lb - required, below) && violated(Check::Table(i), required) {
+                break 'search true;
+            }
+        }
+        if let (Some((o, op)), Some(base)) = (held, rule.object_table) {
+            let lb = op.pos.z - o.bound_radius - setup.table_z;
+            if lt(lb - (base + motion.loose(None)), below) {
+                let required = base + motion.tight(None, data, &g.centers);
+                if lt(lb - required, below) && violated(Check::ObjectTable, required) {
+                    break 'search true;
+                }
+            }
+        }
+        let m = setup.self_margin;
+        for (k, &(i, j)) in setup.pairs.iter().enumerate() {
+            let lb = lower_bound(bodies, g, i, j);
+            if !lt(
+                lb - (m + motion.loose(Some(i)) + motion.loose(Some(j))),
+                below,
+            ) {
+                continue;
+            }
+            let required = m
+                + motion.tight(Some(i), data, &g.centers)
+                + motion.tight(Some(j), data, &g.centers);
+            if lt(lb - required, below) && violated(Check::Pair(k), required) {
+                break 'search true;
+            }
+        }
+        if let Some((o, op)) = held {
+            for &i in &setup.object_bodies {
+                let b = &bodies[i];
+                let lb = (g.centers[i] - op.pos).norm() - b.bound_radius - o.bound_radius;
+                if !lt(lb - (m + motion.loose(Some(i)) + motion.loose(None)), below) {
+                    continue;
+                }
+                let required = m
+                    + motion.tight(Some(i), data, &g.centers)
+                    + motion.tight(None, data, &g.centers);
+                if lt(lb - required, below) && violated(Check::ObjectBody(i), required) {
+                    break 'search true;
+                }
+            }
+        }
+        if setup.obstacles.is_empty() {
+            break 'search false;
+        }
+        let om = setup.obstacle_margin;
+        for &i in &setup.obstacle_bodies {
+            let r = bodies[i].bound_radius;
+            // Near enough to the obstacles' box (any_below's filter).
+            if let Some(bx) = &setup.obstacle_box {
+                let lb = super::obstacle::signed_box_distance(bx, &g.centers[i]) - r - om;
+                if !lt(lb - motion.loose(Some(i)), below)
+                    || !lt(lb - motion.tight(Some(i), data, &g.centers), below)
+                {
+                    continue;
+                }
+            }
+            for (k, ob) in setup.obstacles.iter().enumerate() {
+                let lb = ob.lower_bound(&g.centers[i], r);
+                if !lt(lb - (om + motion.loose(Some(i))), below) {
+                    continue;
+                }
+                let b = &bodies[i];
+                let lb = lb.max(ob.box_lower_bound(&b.local_box, &g.cores[i], b.radius));
+                if !lt(lb - (om + motion.loose(Some(i))), below) {
+                    continue;
+                }
+                let required = om + motion.tight(Some(i), data, &g.centers);
+                if lt(lb - required, below) && violated(Check::Obstacle(k, i), required) {
+                    break 'search true;
+                }
+            }
+        }
+        if let Some((o, op)) = held {
+            if let Some(bx) = &setup.obstacle_box {
+                let least = if setup.obstacles.iter().any(|ob| ob.region) {
+                    om.min(rule.object_region)
+                } else {
+                    om
+                };
+                let lb = super::obstacle::signed_box_distance(bx, &op.pos) - o.bound_radius - least;
+                if !lt(lb - motion.loose(None), below)
+                    || !lt(lb - motion.tight(None, data, &g.centers), below)
+                {
+                    break 'search false;
+                }
+            }
+            for (k, ob) in setup.obstacles.iter().enumerate() {
+                let base = if ob.region { rule.object_region } else { om };
+                let lb = ob.lower_bound(&op.pos, o.bound_radius);
+                if !lt(lb - (base + motion.loose(None)), below) {
+                    continue;
+                }
+                let lb = lb.max(ob.box_lower_bound(&o.local_box, op, 0.0));
+                if !lt(lb - (base + motion.loose(None)), below) {
+                    continue;
+                }
+                let required = base + motion.tight(None, data, &g.centers);
+                if lt(lb - required, below) && violated(Check::ObstacleObject(k), required) {
+                    break 'search true;
+                }
+            }
+        }
+        false
+    };
+    gdata.memo = memo;
+    found
+}
+
 /// One pair the branch and bound may measure exactly.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Check {
     /// Body against the table.
     Table(usize),
@@ -365,76 +551,23 @@ fn search(
     let mut queue = std::mem::take(&mut gdata.queue);
     queue.clear();
     let mut near = std::mem::take(&mut gdata.near);
+    let mut memo = std::mem::take(&mut gdata.memo);
     let g: &GeometryData = gdata;
     // Per-body extra requirements (the swept check's motion bounds; 0 otherwise).
     let inf = &g.inflate;
     let inf_o = g.inflate_object;
     let object_pose = object.map(|o| data.tcp.mul(&o.tcp_from_core));
     let held = object.zip(object_pose.as_ref());
-    // The exact query of one pair, `None` when its signed distance certainly exceeds `cap`.
-    let measure = |check: Check, cap: f64| -> Option<(Party, Party, Separation)> {
-        Some(match check {
-            Check::Table(i) => {
-                let b = &bodies[i];
-                let s = above_table(&b.core, b.radius, &g.cores[i], setup.table_z);
-                (Party::Body(i), Party::Table, s)
-            }
-            Check::ObjectTable => {
-                let (o, op) = held?;
-                (
-                    Party::Object,
-                    Party::Table,
-                    above_table(&o.core, 0.0, op, setup.table_z),
-                )
-            }
-            Check::Pair(k) => {
-                let (i, j) = setup.pairs[k];
-                let (bi, bj) = (&bodies[i], &bodies[j]);
-                let s = separation_within(
-                    &bi.core,
-                    bi.radius,
-                    &g.cores[i],
-                    &bj.core,
-                    bj.radius,
-                    &g.cores[j],
-                    cap,
-                )?;
-                (Party::Body(i), Party::Body(j), s)
-            }
-            Check::Obstacle(k, i) => {
-                let (b, ob) = (&bodies[i], &setup.obstacles[k]);
-                let s = separation_within(
-                    &b.core,
-                    b.radius,
-                    &g.cores[i],
-                    &ob.core,
-                    ob.radius,
-                    &ob.core_pose,
-                    cap,
-                )?;
-                (Party::Body(i), Party::Obstacle(k), s)
-            }
-            Check::ObstacleObject(k) => {
-                let (o, op) = held?;
-                let ob = &setup.obstacles[k];
-                let s =
-                    separation_within(&o.core, 0.0, op, &ob.core, ob.radius, &ob.core_pose, cap)?;
-                (Party::Object, Party::Obstacle(k), s)
-            }
-            Check::ObjectBody(i) => {
-                let (o, op) = held?;
-                let b = &bodies[i];
-                let s = separation_within(&b.core, b.radius, &g.cores[i], &o.core, 0.0, op, cap)?;
-                (Party::Body(i), Party::Object, s)
-            }
-        })
-    };
     let mut best: Option<Closest> = None;
     let mut best_c = below;
-    // Measures `check` and keeps it when it improves on the best clearance.
-    let offer = |check: Check, required: f64, best: &mut Option<Closest>, best_c: &mut f64| {
+    // Measures `check` (noted in the placement's memo) and keeps it when it improves on the
+    // best clearance.
+    let mut offer = |check: Check, required: f64, best: &mut Option<Closest>, best_c: &mut f64| {
         // The largest signed distance that would still improve on the best clearance.
-        if let Some((a, b, separation)) = measure(check, *best_c + required) {
+        let cap = *best_c + required;
+        let measured = measure(geometry, setup, held, g, check, cap);
+        note(&mut memo, check, cap, measured.map(|m| m.2));
+        if let Some((a, b, separation)) = measured {
             let c = Closest {
                 a,
                 b,
@@ -493,7 +626,7 @@ fn search(
     }
     let cut = best_c;
     if first && best.is_some() {
-        return finish(gdata, queue, near, best);
+        return finish(gdata, queue, near, memo, best);
     }
     let om = setup.obstacle_margin;
     // Which parties are near enough to the obstacles' box to need a bound per obstacle.
@@ -526,16 +659,24 @@ fn search(
                 continue;
             }
             let required = om + inf[i];
-            let lb = ob.lower_bound(&g.centers[i], bodies[i].bound_radius) - required;
+            let b = &bodies[i];
+            let lb = ob.lower_bound(&g.centers[i], b.bound_radius) - required;
             if lb < cut {
-                queue.push((lb, required, Check::Obstacle(k, i)));
+                // The boxes' bound where the sphere's does not prune.
+                let lb = lb.max(ob.box_lower_bound(&b.local_box, &g.cores[i], b.radius) - required);
+                if lb < cut {
+                    queue.push((lb, required, Check::Obstacle(k, i)));
+                }
             }
         }
         if let (Some((o, op)), true) = (held, object_near) {
             let required = if ob.region { rule.object_region } else { om } + inf_o;
             let lb = ob.lower_bound(&op.pos, o.bound_radius) - required;
             if lb < cut {
-                queue.push((lb, required, Check::ObstacleObject(k)));
+                let lb = lb.max(ob.box_lower_bound(&o.local_box, op, 0.0) - required);
+                if lb < cut {
+                    queue.push((lb, required, Check::ObstacleObject(k)));
+                }
             }
         }
     }
@@ -563,12 +704,24 @@ fn search(
             }
         }
     }
-    finish(gdata, queue, near, best)
+    finish(gdata, queue, near, memo, best)
 }
 
-/// The entry of the smallest bound (the first of equal ones).
+/// The entry of the smallest bound (the first of equal ones), in [`f64::total_cmp`]'s order.
 fn argmin_bound(queue: &[(f64, f64, Check)]) -> Option<usize> {
-    (0..queue.len()).min_by(|&a, &b| queue[a].0.total_cmp(&queue[b].0))
+    // `total_cmp`'s key: the bits as a signed integer, the magnitude's flipped when negative.
+    let key = |x: f64| {
+        let b = x.to_bits() as i64;
+        b ^ ((((b >> 63) as u64) >> 1) as i64)
+    };
+    let mut best = (usize::MAX, i64::MAX);
+    for (i, e) in queue.iter().enumerate() {
+        let k = key(e.0);
+        if k < best.1 || best.0 == usize::MAX {
+            best = (i, k);
+        }
+    }
+    (best.0 != usize::MAX).then_some(best.0)
 }
 
 /// Returns the scratch buffers to `gdata`, and `best`.
@@ -576,11 +729,97 @@ fn finish(
     gdata: &mut GeometryData,
     queue: Vec<(f64, f64, Check)>,
     near: Vec<bool>,
+    memo: Vec<Measured>,
     best: Option<Closest>,
 ) -> Option<Closest> {
     gdata.queue = queue;
     gdata.near = near;
+    gdata.memo = memo;
     best
+}
+
+/// One exact query at the placed configuration: the pair, the cap it was asked with, and the
+/// separation (`None`: certainly larger than the cap).
+pub(crate) type Measured = (Check, f64, Option<Separation>);
+
+/// Notes a query in the placement's memo (a later query of the same pair with a larger cap
+/// replaces an uncertain one).
+fn note(memo: &mut Vec<Measured>, check: Check, cap: f64, s: Option<Separation>) {
+    match memo.iter_mut().find(|m| m.0 == check) {
+        Some(m) => {
+            if m.2.is_none() && (s.is_some() || cap > m.1) {
+                *m = (check, cap, s);
+            }
+        }
+        None => memo.push((check, cap, s)),
+    }
+}
+
+/// The exact query of one pair at the placed configuration, `None` when its signed distance
+/// certainly exceeds `cap` (or the pair needs a held object there is not).
+fn measure(
+    geometry: &GeometryModel,
+    setup: &CollisionSetup,
+    held: Option<(&HeldObject, &Pose)>,
+    g: &GeometryData,
+    check: Check,
+    cap: f64,
+) -> Option<(Party, Party, Separation)> {
+    let bodies = &geometry.bodies;
+    Some(match check {
+        Check::Table(i) => {
+            let b = &bodies[i];
+            let s = above_table(&b.core, b.radius, &g.cores[i], setup.table_z);
+            (Party::Body(i), Party::Table, s)
+        }
+        Check::ObjectTable => {
+            let (o, op) = held?;
+            (
+                Party::Object,
+                Party::Table,
+                above_table(&o.core, 0.0, op, setup.table_z),
+            )
+        }
+        Check::Pair(k) => {
+            let (i, j) = setup.pairs[k];
+            let (bi, bj) = (&bodies[i], &bodies[j]);
+            let s = separation_within(
+                &bi.core,
+                bi.radius,
+                &g.cores[i],
+                &bj.core,
+                bj.radius,
+                &g.cores[j],
+                cap,
+            )?;
+            (Party::Body(i), Party::Body(j), s)
+        }
+        Check::Obstacle(k, i) => {
+            let (b, ob) = (&bodies[i], &setup.obstacles[k]);
+            let s = separation_within(
+                &b.core,
+                b.radius,
+                &g.cores[i],
+                &ob.core,
+                ob.radius,
+                &ob.core_pose,
+                cap,
+            )?;
+            (Party::Body(i), Party::Obstacle(k), s)
+        }
+        Check::ObstacleObject(k) => {
+            let (o, op) = held?;
+            let ob = &setup.obstacles[k];
+            let s = separation_within(&o.core, 0.0, op, &ob.core, ob.radius, &ob.core_pose, cap)?;
+            (Party::Object, Party::Obstacle(k), s)
+        }
+        Check::ObjectBody(i) => {
+            let (o, op) = held?;
+            let b = &bodies[i];
+            let s = separation_within(&b.core, b.radius, &g.cores[i], &o.core, 0.0, op, cap)?;
+            (Party::Body(i), Party::Object, s)
+        }
+    })
 }
 
 /// Moves the entries whose bound is below `c` to the front, keeping their order; returns how
@@ -755,8 +994,9 @@ mod tests {
     /// configurations of the RM75 among a board, a block, a post (one of the target region's
     /// own) and a held cylinder; the capped GJK returns either the uncapped distance bit for bit
     /// or a distance it certifies beyond the cap.
-    #[test]
-    fn the_branch_and_bound_finds_the_brute_force_minimum() {
+    /// The RM75 among a board, a block, a post (one of the target region's own), a held
+    /// cylinder and the rule for them.
+    fn fixture() -> (Model, GeometryModel, CollisionSetup, HeldObject, FrameRule) {
         let urdf = include_str!("../../../../../assets/robots/rm75.urdf");
         let opts = crate::robot::ModelOptions {
             tip: Some("link_7".into()),
@@ -810,6 +1050,17 @@ mod tests {
             object_table: Some(0.01),
             object_region: -0.002,
         };
+        (model, geometry, setup, held, rule)
+    }
+
+    /// `closest` is the exact minimum over every pair, the search below a threshold and `any_below` agree
+    /// with it at any threshold, with and without the swept check's inflation, on random
+    /// configurations of the RM75 among a board, a block, a post (one of the target region's
+    /// own) and a held cylinder; the capped GJK returns either the uncapped distance bit for bit
+    /// or a distance it certifies beyond the cap.
+    #[test]
+    fn the_branch_and_bound_finds_the_brute_force_minimum() {
+        let (model, geometry, setup, held, rule) = fixture();
         let mut data = Data::new(&model);
         let mut gdata = GeometryData::new(&geometry);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
@@ -879,5 +1130,172 @@ mod tests {
             }
         }
         assert!(capped > 100, "the cap stopped only {capped} queries");
+    }
+
+    /// Given bounds per party: `tight` as the decision uses them, `loose` any larger ones.
+    struct Given {
+        loose: Vec<f64>,
+        tight: Vec<f64>,
+        asked: usize,
+    }
+
+    impl Motion for Given {
+        fn loose(&self, b: Option<usize>) -> f64 {
+            self.loose[b.unwrap_or(self.loose.len() - 1)]
+        }
+
+        fn tight(&mut self, b: Option<usize>, _: &Data, _: &[Vec3]) -> f64 {
+            self.asked += 1;
+            self.tight[b.unwrap_or(self.tight.len() - 1)]
+        }
+    }
+
+    /// `any_below_moving` decides as `any_below` with the tight bounds as the inflation, at
+    /// every threshold, straight after a placement and after a `closest` there (whose exact
+    /// queries it reuses), whatever the loose bounds above them; and it asks for tight bounds
+    /// only where the loose ones leave a pair undecided.
+    #[test]
+    fn the_moving_decision_is_the_inflated_search() {
+        let (model, geometry, setup, held, rule) = fixture();
+        let mut data = Data::new(&model);
+        let mut gdata = GeometryData::new(&geometry);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let mid = [0.0, 0.6, 0.0, 1.2, 0.0, 0.8, 0.0];
+        let n = geometry.bodies.len();
+        let (mut violated, mut certified, mut spared) = (0, 0, 0);
+        for case in 0..300 {
+            let q: Vec<f64> = mid
+                .iter()
+                .map(|m| m + rng.random_range(-1.2..1.2))
+                .collect();
+            let object = (case % 2 == 0).then_some(&held);
+            let scale = [0.0, 0.003, 0.03][case % 3];
+            let tight: Vec<f64> = (0..=n).map(|_| rng.random_range(0.0..=scale)).collect();
+            let loose: Vec<f64> = tight
+                .iter()
+                .map(|t| t + [0.0, rng.random_range(0.0..0.05)][case % 2])
+                .collect();
+            for below in [-0.01, 0.0, 1e-12, 0.005, 0.03] {
+                gdata.inflate.copy_from_slice(&tight[..n]);
+                gdata.inflate_object = tight[n];
+                place(&model, &geometry, &mut data, &mut gdata, &q);
+                let want = any_below(&geometry, &setup, object, &rule, &data, &mut gdata, below);
+                gdata.clear_inflation();
+                for after_closest in [false, true] {
+                    place(&model, &geometry, &mut data, &mut gdata, &q);
+                    if after_closest {
+                        closest(&geometry, &setup, object, &rule, &data, &mut gdata);
+                    }
+                    let mut given = Given {
+                        loose: loose.clone(),
+                        tight: tight.clone(),
+                        asked: 0,
+                    };
+                    let got = any_below_moving(
+                        &geometry, &setup, object, &rule, &data, &mut gdata, below, &mut given,
+                    );
+                    assert_eq!(got, want.is_some(), "case {case} below {below}");
+                    if got {
+                        violated += 1;
+                    } else {
+                        certified += 1;
+                    }
+                    if given.asked < n {
+                        spared += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            violated > 200 && certified > 200,
+            "{violated} violated, {certified} certified"
+        );
+        assert!(
+            spared > 100,
+            "the loose bounds settled only {spared} decisions"
+        );
+    }
+
+    /// The boxes' bound on an obstacle never exceeds the exact signed distance: every body and
+    /// the held object (a box and a cylinder) against every obstacle, at random configurations,
+    /// inside the obstacles too; and it prunes where the sphere's bound does not.
+    #[test]
+    fn the_box_bound_is_a_lower_bound() {
+        let (model, geometry, setup, cylinder, _) = fixture();
+        let cuboid = HeldObject::cuboid(
+            [0.08, 0.05, 0.12],
+            Pose::new(
+                *nalgebra::Rotation3::from_euler_angles(0.2, 0.4, -0.3).matrix(),
+                Vec3::new(0.0, 0.01, 0.07),
+            ),
+        );
+        let mut data = Data::new(&model);
+        let mut gdata = GeometryData::new(&geometry);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+        let mid = [0.0, 0.6, 0.0, 1.2, 0.0, 0.8, 0.0];
+        let (mut tighter, mut inside) = (0, 0);
+        for _ in 0..400 {
+            let q: Vec<f64> = mid
+                .iter()
+                .map(|m| m + rng.random_range(-1.3..1.3))
+                .collect();
+            place(&model, &geometry, &mut data, &mut gdata, &q);
+            for ob in &setup.obstacles {
+                for (i, b) in geometry.bodies.iter().enumerate() {
+                    let exact = to_obstacle(&geometry.bodies, &gdata, i, ob, f64::INFINITY)
+                        .unwrap()
+                        .distance;
+                    let lb = ob.box_lower_bound(&b.local_box, &gdata.cores[i], b.radius);
+                    assert!(lb <= exact + 1e-12, "body {i}: bound {lb} > {exact}");
+                    if lb > ob.lower_bound(&gdata.centers[i], b.bound_radius) + 1e-3 {
+                        tighter += 1;
+                    }
+                    if exact < 0.0 {
+                        inside += 1;
+                    }
+                }
+                for o in [&cylinder, &cuboid] {
+                    let op = data.tcp.mul(&o.tcp_from_core);
+                    let exact =
+                        separation(&o.core, 0.0, &op, &ob.core, ob.radius, &ob.core_pose).distance;
+                    let lb = ob.box_lower_bound(&o.local_box, &op, 0.0);
+                    assert!(lb <= exact + 1e-12, "object: bound {lb} > {exact}");
+                }
+            }
+        }
+        assert!(
+            tighter > 1000 && inside > 50,
+            "{tighter} tighter, {inside} inside"
+        );
+    }
+
+    /// The smallest bound is found as `min_by(total_cmp)` finds it, the first of equal ones,
+    /// with signed zeros, infinities and NaN among the bounds.
+    #[test]
+    fn argmin_is_total_cmps_first_minimum() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let special = [
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+            1.0,
+        ];
+        assert_eq!(argmin_bound(&[]), None);
+        for len in 1..40 {
+            let queue: Vec<(f64, f64, Check)> = (0..len)
+                .map(|k| {
+                    let lb = match rng.random_range(0..4) {
+                        0 => special[rng.random_range(0..special.len())],
+                        _ => f64::from(rng.random_range(-3..3_i32)) * 0.5,
+                    };
+                    (lb, 0.0, Check::Table(k))
+                })
+                .collect();
+            let want = (0..queue.len()).min_by(|&a, &b| queue[a].0.total_cmp(&queue[b].0));
+            assert_eq!(argmin_bound(&queue), want, "{queue:?}");
+        }
     }
 }

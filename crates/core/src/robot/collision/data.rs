@@ -21,6 +21,10 @@ pub struct GeometryData {
     pub(crate) inflate: Vec<f64>,
     /// The same for the held object.
     pub(crate) inflate_object: f64,
+    /// The exact queries made since the last [`super::place`] (for a swept check of the
+    /// segment from this placement, which asks again about the pairs the waypoint check
+    /// measured).
+    pub(crate) memo: Vec<super::check::Measured>,
 }
 
 impl GeometryData {
@@ -40,6 +44,7 @@ impl GeometryData {
             near: vec![true; n],
             inflate: vec![0.0; n],
             inflate_object: 0.0,
+            memo: Vec::with_capacity(16),
         }
     }
 

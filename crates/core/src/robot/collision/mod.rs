@@ -249,6 +249,7 @@ fn build(robot: &urdf_rs::Robot, model: &Model, search: &MeshSearch) -> Result<G
             let body_origin = Pose::from_xyz_rpy(xyz, rpy);
             let (core, radius, core_offset, bound_center, bound_radius) =
                 body::core_of(&geometry, hull);
+            let local_box = obstacle::local_aabb(&core);
             out.bodies.push(Body {
                 link: name.clone(),
                 link_index: li,
@@ -264,6 +265,7 @@ fn build(robot: &urdf_rs::Robot, model: &Model, search: &MeshSearch) -> Result<G
                 radius,
                 bound_center,
                 bound_radius,
+                local_box,
             });
         }
     }

@@ -68,7 +68,7 @@ fn corners<'a>(points: impl Iterator<Item = &'a parry3d_f64::math::Vector>) -> (
 }
 
 /// The bounding box of a core in its own frame.
-fn local_aabb(core: &Core) -> (Vec3, Vec3) {
+pub(crate) fn local_aabb(core: &Core) -> (Vec3, Vec3) {
     match core {
         Core::Point => (Vec3::zeros(), Vec3::zeros()),
         Core::Segment { half } => (Vec3::new(0.0, 0.0, -half), Vec3::new(0.0, 0.0, *half)),
@@ -161,6 +161,37 @@ impl Obstacle {
     pub(crate) fn lower_bound(&self, c: &Vec3, r: f64) -> f64 {
         let p = self.core_pose.rot.tr_mul(&(c - self.core_pose.pos));
         signed_box_distance(&self.aabb, &p) - r - self.radius
+    }
+
+    /// A lower bound on the signed distance from a party (its core's box `local` in its core
+    /// frame at world pose `pose`, rounded by `r`) to this obstacle: the party's box put into
+    /// the obstacle's core frame (the box around it there) against the core's box, on the
+    /// obstacle's three axes. Apart on some axis: the distance between the two boxes; overlapping
+    /// on all three: minus the least translation along one axis that separates them (a
+    /// penetration is never deeper). Less both rounding radii. Tight for boxes lying on a
+    /// board, where [`Self::lower_bound`]'s sphere is not.
+    pub(crate) fn box_lower_bound(&self, local: &(Vec3, Vec3), pose: &Pose, r: f64) -> f64 {
+        let (lo, hi) = local;
+        let half = 0.5 * (hi - lo);
+        let o = &self.core_pose;
+        let c = o
+            .rot
+            .tr_mul(&(pose.transform_point(&(0.5 * (lo + hi))) - o.pos));
+        let rot = o.rot.tr_mul(&pose.rot);
+        let (olo, ohi) = &self.aabb;
+        let (mut outside, mut least) = (0.0, f64::NEG_INFINITY);
+        for i in 0..3 {
+            let e = rot[(i, 0)].abs() * half.x
+                + rot[(i, 1)].abs() * half.y
+                + rot[(i, 2)].abs() * half.z;
+            let gap = (olo[i] - (c[i] + e)).max((c[i] - e) - ohi[i]);
+            if gap > 0.0 {
+                outside += gap * gap;
+            }
+            least = least.max(gap);
+        }
+        let d = if least > 0.0 { outside.sqrt() } else { least };
+        d - r - self.radius
     }
 
     /// An exact triangle-mesh obstacle (`convex: false`) of `triangles` (obstacle frame).

@@ -12,7 +12,7 @@
 //! cannot touch on the sub-interval; otherwise it is halved, so a collision between two
 //! waypoints cannot be missed, and no fixed sub-sampling is involved.
 
-use super::check::{Closest, FrameRule, HeldObject, any_below, closest, place};
+use super::check::{Closest, FrameRule, HeldObject, any_below_moving, closest, place};
 use super::{CollisionSetup, GeometryData, GeometryModel};
 use crate::math::spline::JointSpline;
 use crate::robot::model::JointKind;
@@ -34,6 +34,8 @@ pub struct SweepRadii {
     dof: usize,
     /// `r_{b,j}` per body (body-major; m per rad, 1 for a prismatic joint).
     body: Vec<f64>,
+    /// The same, joint-major (`r_{b,j}` at `j · bodies + b`): every body's bound in one pass.
+    body_by_joint: Vec<f64>,
     /// `r_j` of the held object.
     object: Vec<f64>,
     /// Per joint, the a-priori bound on how far its origin can move per radian of each
@@ -104,6 +106,16 @@ impl SweepRadii {
         }
         Self {
             dof: n,
+            body_by_joint: {
+                let nb = geometry.bodies.len();
+                let mut t = vec![0.0; n * nb];
+                for b in 0..nb {
+                    for j in 0..n {
+                        t[j * nb + b] = body[b * n + j];
+                    }
+                }
+                t
+            },
             body,
             object: object_row,
             origin,
@@ -133,47 +145,85 @@ impl SweepRadii {
         object_centre: Option<crate::math::Vec3>,
         e: &[f64],
     ) {
+        let om = self.origin_motion(e);
+        for b in 0..self.moving.len() {
+            gdata.inflate[b] =
+                self.party_bound(Some(b), data, &gdata.centers, object_centre, e, &om);
+        }
+        gdata.inflate_object = self.party_bound(None, data, &gdata.centers, object_centre, e, &om);
+    }
+
+    /// How far each joint's origin can move over an interval with joint excursions `e`
+    /// (`None` for a chain longer than 16 joints: the loose bounds alone are used).
+    fn origin_motion(&self, e: &[f64]) -> Option<[f64; 16]> {
         let n = self.dof;
-        // How far each joint's origin can move.
         let mut om = [0.0_f64; 16];
-        let fast = n <= om.len();
-        if fast {
-            for (j, m) in om.iter_mut().enumerate().take(n) {
-                *m = (0..j).map(|i| self.origin[j * n + i] * e[i]).sum();
+        if n > om.len() {
+            return None;
+        }
+        for (j, m) in om.iter_mut().enumerate().take(n) {
+            *m = (0..j).map(|i| self.origin[j * n + i] * e[i]).sum();
+        }
+        Some(om)
+    }
+
+    /// The tightened displacement bound of body `b` (`None`: the held object, centred at
+    /// `object_centre`) over an interval with joint excursions `e`, from the configuration
+    /// placed in `data` (`centers`: the bodies' bounding-sphere centres) and the origins'
+    /// motion `om` ([`Self::origin_motion`]).
+    fn party_bound(
+        &self,
+        b: Option<usize>,
+        data: &Data,
+        centers: &[crate::math::Vec3],
+        object_centre: Option<crate::math::Vec3>,
+        e: &[f64],
+        om: &Option<[f64; 16]>,
+    ) -> f64 {
+        let n = self.dof;
+        let (row, c, radius) = match b {
+            Some(b) => match self.moving[b] {
+                Some(radius) => (&self.body[b * n..(b + 1) * n], centers[b], radius),
+                None => return 0.0,
+            },
+            None => match object_centre {
+                Some(c) => (&self.object[..], c, self.object_radius),
+                None => return 0.0,
+            },
+        };
+        let loose: f64 = row.iter().zip(e).map(|(r, e)| r * e).sum();
+        let Some(om) = om else {
+            return loose;
+        };
+        let mut tight = 0.0;
+        for j in 0..n {
+            if e[j] == 0.0 || row[j] == 0.0 {
+                continue;
+            }
+            if self.prismatic[j] {
+                tight += e[j] * row[j];
+                continue;
+            }
+            let near = (c - data.frames[j].pos).norm() + radius + loose + om[j];
+            tight += e[j] * row[j].min(near);
+        }
+        tight.min(loose)
+    }
+
+    /// Every body's displacement bound given the joints' excursions `e` into `out` (one per
+    /// body): [`Self::body_bound`] for all of them at once, summed in the same order, so the
+    /// same bits.
+    pub fn body_bounds(&self, e: &[f64], out: &mut [f64]) {
+        let nb = out.len();
+        out.iter_mut().for_each(|x| *x = 0.0);
+        if nb == 0 {
+            return;
+        }
+        for (col, e) in self.body_by_joint.chunks_exact(nb).zip(e) {
+            for (x, r) in out.iter_mut().zip(col) {
+                *x += r * e;
             }
         }
-        let bound = |row: &[f64], c: &crate::math::Vec3, radius: f64| -> f64 {
-            let loose: f64 = row.iter().zip(e).map(|(r, e)| r * e).sum();
-            if !fast {
-                return loose;
-            }
-            let mut tight = 0.0;
-            for j in 0..n {
-                if e[j] == 0.0 || row[j] == 0.0 {
-                    continue;
-                }
-                if self.prismatic[j] {
-                    tight += e[j] * row[j];
-                    continue;
-                }
-                let near = (c - data.frames[j].pos).norm() + radius + loose + om[j];
-                tight += e[j] * row[j].min(near);
-            }
-            tight.min(loose)
-        };
-        for (b, m) in self.moving.iter().enumerate() {
-            gdata.inflate[b] = match m {
-                Some(radius) => {
-                    let row = &self.body[b * n..(b + 1) * n];
-                    bound(row, &gdata.centers[b], *radius)
-                }
-                None => 0.0,
-            };
-        }
-        gdata.inflate_object = match object_centre {
-            Some(c) => bound(&self.object, &c, self.object_radius),
-            None => 0.0,
-        };
     }
 
     /// The displacement bound of body `b` given the joints' excursions `e`.
@@ -190,6 +240,111 @@ impl SweepRadii {
     }
 }
 
+/// The parties' bounds over one interval, tight ones computed when a pair needs them
+/// ([`super::check::any_below_moving`]): the same values [`SweepRadii::inflate`] writes.
+struct IntervalMotion<'a> {
+    radii: &'a SweepRadii,
+    e: &'a [f64],
+    object_centre: Option<crate::math::Vec3>,
+    /// Per body, then the held object: the loose bound.
+    loose: &'a [f64],
+    /// The same for the tight bound, NaN until computed.
+    tight: &'a mut [f64],
+    /// The origins' motion, once a tight bound is asked for.
+    om: Option<Option<[f64; 16]>>,
+}
+
+impl super::check::Motion for IntervalMotion<'_> {
+    #[inline]
+    fn loose(&self, b: Option<usize>) -> f64 {
+        self.loose[b.unwrap_or(self.loose.len() - 1)]
+    }
+
+    fn tight(&mut self, b: Option<usize>, data: &Data, centers: &[crate::math::Vec3]) -> f64 {
+        let k = b.unwrap_or(self.tight.len() - 1);
+        if self.tight[k].is_nan() {
+            let om = self
+                .om
+                .get_or_insert_with(|| self.radii.origin_motion(self.e));
+            self.tight[k] =
+                self.radii
+                    .party_bound(b, data, centers, self.object_centre, self.e, om);
+        }
+        self.tight[k]
+    }
+}
+
+/// No motion: the plain clearances (a contact check through the same decision query).
+struct Still;
+
+impl super::check::Motion for Still {
+    #[inline]
+    fn loose(&self, _: Option<usize>) -> f64 {
+        0.0
+    }
+
+    #[inline]
+    fn tight(&mut self, _: Option<usize>, _: &Data, _: &[crate::math::Vec3]) -> f64 {
+        0.0
+    }
+}
+
+/// Each party's loose bound for the excursions in `scratch` into its buffer (per body, then
+/// the held object; every one infinite when one is not a number), and the largest.
+fn loose_bounds(radii: &SweepRadii, bodies: usize, scratch: &mut SweepScratch) -> f64 {
+    scratch.loose.resize(bodies + 1, 0.0);
+    scratch.tight.resize(bodies + 1, 0.0);
+    let object = radii.object_bound(&scratch.e);
+    scratch.loose[bodies] = object;
+    radii.body_bounds(&scratch.e, &mut scratch.loose[..bodies]);
+    let mut worst = object;
+    for l in &scratch.loose[..bodies] {
+        worst = worst.max(*l);
+    }
+    if !scratch.loose.iter().all(|l| *l >= 0.0) {
+        // The loose bounds must not be below the tight ones.
+        scratch.loose.iter_mut().for_each(|l| *l = f64::INFINITY);
+    }
+    worst
+}
+
+/// Whether some pair's inflated clearance is below [`CERTIFY_EPS`] over the interval whose
+/// excursions and loose bounds `scratch` holds ([`loose_bounds`]), from the configuration
+/// placed in `data` and `gdata`: [`any_below`] with every party's requirement grown by its
+/// tight bound ([`SweepRadii::inflate`]), each computed only where a pair needs it.
+#[allow(clippy::too_many_arguments)]
+fn interval_violated(
+    geometry: &GeometryModel,
+    setup: &CollisionSetup,
+    object: Option<&HeldObject>,
+    rule: &FrameRule,
+    radii: &SweepRadii,
+    data: &Data,
+    gdata: &mut GeometryData,
+    scratch: &mut SweepScratch,
+) -> bool {
+    let object_centre = object.map(|o| data.tcp.mul(&o.tcp_from_core).pos);
+    scratch.tight.iter_mut().for_each(|t| *t = f64::NAN);
+    let mut motion = IntervalMotion {
+        radii,
+        e: &scratch.e,
+        object_centre,
+        loose: &scratch.loose,
+        tight: &mut scratch.tight,
+        om: None,
+    };
+    any_below_moving(
+        geometry,
+        setup,
+        object,
+        rule,
+        data,
+        gdata,
+        CERTIFY_EPS,
+        &mut motion,
+    )
+}
+
 /// What a swept check of one segment found.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SweptContact {
@@ -200,12 +355,16 @@ pub struct SweptContact {
     pub closest: Closest,
 }
 
-/// Scratch of the swept check: the configuration and excursion buffers (no allocation per
-/// segment).
+/// Scratch of the swept check: the configuration, excursion and bound buffers (no allocation
+/// per segment).
 #[derive(Clone, Debug)]
 pub struct SweepScratch {
     q: Vec<f64>,
     e: Vec<f64>,
+    /// Per body, then the held object: the loose and the tight bound of an interval (sized
+    /// at the first segment).
+    loose: Vec<f64>,
+    tight: Vec<f64>,
 }
 
 impl SweepScratch {
@@ -214,6 +373,8 @@ impl SweepScratch {
         Self {
             q: vec![0.0; model.dof()],
             e: vec![0.0; model.dof()],
+            loose: Vec::new(),
+            tight: Vec::new(),
         }
     }
 }
@@ -261,10 +422,7 @@ pub fn sweep_segment(
         for (j, e) in scratch.e.iter_mut().enumerate() {
             *e = path.excursion(seg, j, 0.0, h);
         }
-        let mut worst = radii.object_bound(&scratch.e);
-        for b in 0..gdata.inflate.len() {
-            worst = worst.max(radii.body_bound(b, &scratch.e));
-        }
+        let worst = loose_bounds(radii, gdata.inflate.len(), scratch);
         if c > 2.0 * worst {
             return (None, 1);
         }
@@ -273,9 +431,13 @@ pub fn sweep_segment(
         path.position(seg, 0.0, &mut scratch.q);
         if scratch.q == st.q {
             placed_start = true;
-            // Pair by pair with the tight per-body bounds at the placed configuration: every
-            // pair's clearance is at least `c`, so it keeps its inflated requirement when `c`
-            // exceeds the largest sum of its two parties' bounds.
+            // Pair by pair with the tight per-body bounds at the placed configuration, reusing
+            // the waypoint check's exact queries.
+            if !interval_violated(geometry, setup, object, rule, radii, data, gdata, scratch) {
+                return (None, 1);
+            }
+            // Or every pair's clearance is at least `c`, so it keeps its inflated requirement
+            // when `c` exceeds the largest sum of its two parties' bounds.
             let object_centre = object.map(|o| data.tcp.mul(&o.tcp_from_core).pos);
             radii.inflate(data, gdata, object_centre, &scratch.e);
             let t = setup.largest_inflation(
@@ -283,12 +445,12 @@ pub fn sweep_segment(
                 object.map(|_| gdata.inflate_object),
                 rule.object_table.is_some(),
             );
+            gdata.clear_inflation();
             if c - t >= CERTIFY_EPS {
-                gdata.clear_inflation();
                 return (None, 1);
             }
             // Not certified: the loop's first interval is this whole segment at this
-            // placement, whose bounds `gdata` now holds.
+            // placement, known to violate.
         }
     }
     // Depth-first stack of (s0, s1, depth): at most MAX_DEPTH + 1 entries.
@@ -311,8 +473,9 @@ pub fn sweep_segment(
         let (s0, s1, depth) = stack[top];
         // Certify [s0, s1] first: every pair keeps its requirement plus how far its parties
         // can move there (a static party: 0). Only an interval that is not certified needs the
-        // plain distances at s0. The whole segment from the caller's placement was placed and
-        // bounded above.
+        // plain distances at s0. The whole segment from the caller's placement was decided
+        // above.
+        evaluated += 1;
         if !(placed_start && s0 == 0.0 && depth == 0) {
             if placed_at != Some(s0) {
                 path.position(seg, s0, &mut scratch.q);
@@ -322,19 +485,16 @@ pub fn sweep_segment(
             for (j, e) in scratch.e.iter_mut().enumerate() {
                 *e = path.excursion(seg, j, s0, s1);
             }
-            let object_centre = object.map(|o| data.tcp.mul(&o.tcp_from_core).pos);
-            radii.inflate(data, gdata, object_centre, &scratch.e);
+            loose_bounds(radii, gdata.inflate.len(), scratch);
+            // A decision query: is any inflated clearance not positive?
+            if !interval_violated(geometry, setup, object, rule, radii, data, gdata, scratch) {
+                continue;
+            }
         }
-        evaluated += 1;
-        // A decision query: is any inflated clearance not positive?
-        let violated = any_below(geometry, setup, object, rule, data, gdata, CERTIFY_EPS);
-        gdata.clear_inflation();
-        if violated.is_none() {
-            continue;
-        }
-        // A contact at s0 (another decision query), reported by its closest pair.
+        // A contact at s0 (another decision query, reusing the exact queries just made
+        // there), reported by its closest pair.
         if free_at == Some(s0)
-            || any_below(geometry, setup, object, rule, data, gdata, 0.0).is_none()
+            || !any_below_moving(geometry, setup, object, rule, data, gdata, 0.0, &mut Still)
         {
             free_at = Some(s0);
         } else if let Some(w) = closest(geometry, setup, object, rule, data, gdata) {
@@ -545,6 +705,62 @@ mod tests {
             certified > 10 && found > 10,
             "{certified} certified, {found} found"
         );
+    }
+
+    /// The lazy bounds are the ones `inflate` writes, bit for bit, the loose ones never below
+    /// them, and all bodies' loose bounds at once are each body's own.
+    #[test]
+    fn the_lazy_bounds_are_the_inflated_ones() {
+        use crate::robot::collision::check::Motion as _;
+        use rand::{RngExt as _, SeedableRng as _};
+        let (model, geometry) = robot(
+            include_str!("../../../../../assets/robots/rm75.urdf"),
+            "rm75",
+            "link_7",
+        );
+        let held = HeldObject::cuboid([0.05, 0.05, 0.1], Pose::IDENTITY);
+        let radii = SweepRadii::new(&model, &geometry, Some(&held));
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+        let mut data = Data::new(&model);
+        let mut gdata = GeometryData::new(&geometry);
+        let mut scratch = SweepScratch::new(&model);
+        let n = geometry.bodies.len();
+        for _ in 0..200 {
+            let mut q = vec![0.0; model.dof()];
+            model.random_configuration(&mut rng, &mut q);
+            place(&model, &geometry, &mut data, &mut gdata, &q);
+            for e in &mut scratch.e {
+                *e = rng.random_range(0.0..0.2);
+            }
+            loose_bounds(&radii, n, &mut scratch);
+            for b in 0..n {
+                assert_eq!(
+                    scratch.loose[b].to_bits(),
+                    radii.body_bound(b, &scratch.e).to_bits()
+                );
+            }
+            let centre = Some(data.tcp.mul(&held.tcp_from_core).pos);
+            radii.inflate(&data, &mut gdata, centre, &scratch.e);
+            let (inflate, inflate_object) = (gdata.inflate.clone(), gdata.inflate_object);
+            gdata.clear_inflation();
+            scratch.tight.iter_mut().for_each(|t| *t = f64::NAN);
+            let mut motion = IntervalMotion {
+                radii: &radii,
+                e: &scratch.e,
+                object_centre: centre,
+                loose: &scratch.loose,
+                tight: &mut scratch.tight,
+                om: None,
+            };
+            for b in (0..n).rev() {
+                let t = motion.tight(Some(b), &data, &gdata.centers);
+                assert_eq!(t.to_bits(), inflate[b].to_bits(), "body {b}");
+                assert!(motion.loose(Some(b)) >= t);
+            }
+            let t = motion.tight(None, &data, &gdata.centers);
+            assert_eq!(t.to_bits(), inflate_object.to_bits());
+            assert!(motion.loose(None) >= t);
+        }
     }
 
     /// The bound is certified: no point of a body moves farther than its bound over a random
