@@ -9,6 +9,7 @@
 use serde::Serialize;
 
 use super::body::{Body, Core};
+use super::data::known;
 use super::distance::{Separation, above_table, separation, separation_within};
 use super::{GeometryData, GeometryModel};
 use crate::math::{Pose, Vec3};
@@ -96,6 +97,15 @@ pub struct CollisionSetup {
     /// A box around every obstacle (each core's box in the base frame grown by its rounding
     /// radius): a body farther from it than a query cares about skips every obstacle.
     pub(crate) obstacle_box: Option<(Vec3, Vec3)>,
+    /// Names this setup's geometry (pairs, bodies, obstacles) for [`GeometryData`]'s findings
+    /// at a placement: fresh from [`Self::new`] and [`Self::with_obstacles`].
+    pub(crate) geometry_id: u64,
+}
+
+/// A fresh [`CollisionSetup::geometry_id`].
+fn fresh_geometry_id() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 impl CollisionSetup {
@@ -178,6 +188,7 @@ impl CollisionSetup {
             table_margin,
             obstacles: Vec::new(),
             obstacle_box: None,
+            geometry_id: fresh_geometry_id(),
             obstacle_margin: 0.0,
             obstacle_bodies: (0..bodies.len())
                 .filter(|&i| bodies[i].after_joint.is_some())
@@ -193,7 +204,19 @@ impl CollisionSetup {
             .reduce(|a, b| (a.0.inf(&b.0), a.1.sup(&b.1)));
         self.obstacles = obstacles;
         self.obstacle_margin = margin;
+        self.geometry_id = fresh_geometry_id();
         self
+    }
+
+    /// The key of [`GeometryData`]'s findings for this setup with the held object at
+    /// `object_pose`, sized for it.
+    fn prepare(&self, found: &mut super::data::Found, bodies: usize, object_pose: Option<Pose>) {
+        found.prepare(
+            (self.geometry_id, object_pose),
+            self.pairs.len(),
+            bodies,
+            self.obstacles.len(),
+        );
     }
 }
 
@@ -247,7 +270,7 @@ pub fn place(
 /// The body poses from the joint frames of the last FK in `data`.
 #[inline]
 pub fn place_after_fk(geometry: &GeometryModel, data: &Data, gdata: &mut GeometryData) {
-    gdata.memo.clear();
+    gdata.found.key = None;
     for ((b, pose), c) in geometry
         .bodies
         .iter()
@@ -275,9 +298,9 @@ fn pair_separation(bodies: &[Body], data: &GeometryData, i: usize, j: usize) -> 
     )
 }
 
-#[inline]
-fn lower_bound(bodies: &[Body], data: &GeometryData, i: usize, j: usize) -> f64 {
-    (data.centers[i] - data.centers[j]).norm() - bodies[i].bound_radius - bodies[j].bound_radius
+#[inline(always)]
+fn lower_bound(bodies: &[Body], centers: &[Vec3], i: usize, j: usize) -> f64 {
+    (centers[i] - centers[j]).norm() - bodies[i].bound_radius - bodies[j].bound_radius
 }
 
 /// Signed distance of bodies `i` and `j` at the placed configuration, or `None` when their
@@ -290,7 +313,7 @@ pub(crate) fn bodies_separation(
     cutoff: f64,
 ) -> Option<Separation> {
     let b = &geometry.bodies;
-    if lower_bound(b, data, i, j) > cutoff {
+    if lower_bound(b, &data.centers, i, j) > cutoff {
         return None;
     }
     Some(pair_separation(b, data, i, j))
@@ -368,10 +391,18 @@ pub(crate) fn any_below_moving(
     motion: &mut impl Motion,
 ) -> bool {
     let bodies = &geometry.bodies;
-    let mut memo = std::mem::take(&mut gdata.memo);
-    let g: &GeometryData = gdata;
+    let GeometryData {
+        cores,
+        centers,
+        found,
+        ..
+    } = gdata;
+    let (cores, centers): (&[Pose], &[Vec3]) = (cores, centers);
     let object_pose = object.map(|o| data.tcp.mul(&o.tcp_from_core));
     let held = object.zip(object_pose.as_ref());
+    setup.prepare(found, bodies.len(), object_pose);
+    let memo = &mut found.memo;
+    let nb = bodies.len();
     // Whether the pair keeps less than `required` + `below`, by the memo or an exact query
     // capped as `any_below` caps it.
     let mut violated = |check: Check, required: f64| -> bool {
@@ -380,14 +411,14 @@ pub(crate) fn any_below_moving(
             Some(&(_, _, Some(s))) => Some(s),
             Some(&(_, c0, None)) if c0 >= cap => None,
             _ => {
-                let s = measure(geometry, setup, held, g, check, cap).map(|m| m.2);
-                note(&mut memo, check, cap, s);
+                let s = measure(geometry, setup, held, cores, check, cap).map(|m| m.2);
+                note(memo, check, cap, s);
                 s
             }
         };
         s.is_some_and(|s| s.distance - required < below)
     };
-    let found = 'search: {
+    'search: {
         for &i in &setup.table_bodies {
             let b = &bodies[i];
             let base = if b.tool {
@@ -395,11 +426,11 @@ pub(crate) fn any_below_moving(
             } else {
                 setup.table_margin
             };
-            let lb = g.centers[i].z - b.bound_radius - setup.table_z;
+            let lb = centers[i].z - b.bound_radius - setup.table_z;
             if !lt(lb - (base + motion.loose(Some(i))), below) {
                 continue;
             }
-            let required = base + motion.tight(Some(i), data, &g.centers);
+            let required = base + motion.tight(Some(i), data, centers);
             if lt(lb - required, below) && violated(Check::Table(i), required) {
                 break 'search true;
             }
@@ -407,7 +438,7 @@ pub(crate) fn any_below_moving(
         if let (Some((o, op)), Some(base)) = (held, rule.object_table) {
             let lb = op.pos.z - o.bound_radius - setup.table_z;
             if lt(lb - (base + motion.loose(None)), below) {
-                let required = base + motion.tight(None, data, &g.centers);
+                let required = base + motion.tight(None, data, centers);
                 if lt(lb - required, below) && violated(Check::ObjectTable, required) {
                     break 'search true;
                 }
@@ -415,16 +446,19 @@ pub(crate) fn any_below_moving(
         }
         let m = setup.self_margin;
         for (k, &(i, j)) in setup.pairs.iter().enumerate() {
-            let lb = lower_bound(bodies, g, i, j);
+            let lb = if found.bounded {
+                found.pair[k]
+            } else {
+                lower_bound(bodies, centers, i, j)
+            };
             if !lt(
                 lb - (m + motion.loose(Some(i)) + motion.loose(Some(j))),
                 below,
             ) {
                 continue;
             }
-            let required = m
-                + motion.tight(Some(i), data, &g.centers)
-                + motion.tight(Some(j), data, &g.centers);
+            let required =
+                m + motion.tight(Some(i), data, centers) + motion.tight(Some(j), data, centers);
             if lt(lb - required, below) && violated(Check::Pair(k), required) {
                 break 'search true;
             }
@@ -432,13 +466,16 @@ pub(crate) fn any_below_moving(
         if let Some((o, op)) = held {
             for &i in &setup.object_bodies {
                 let b = &bodies[i];
-                let lb = (g.centers[i] - op.pos).norm() - b.bound_radius - o.bound_radius;
+                let lb = if found.bounded {
+                    found.object_body[i]
+                } else {
+                    (centers[i] - op.pos).norm() - b.bound_radius - o.bound_radius
+                };
                 if !lt(lb - (m + motion.loose(Some(i)) + motion.loose(None)), below) {
                     continue;
                 }
-                let required = m
-                    + motion.tight(Some(i), data, &g.centers)
-                    + motion.tight(None, data, &g.centers);
+                let required =
+                    m + motion.tight(Some(i), data, centers) + motion.tight(None, data, centers);
                 if lt(lb - required, below) && violated(Check::ObjectBody(i), required) {
                     break 'search true;
                 }
@@ -452,24 +489,32 @@ pub(crate) fn any_below_moving(
             let r = bodies[i].bound_radius;
             // Near enough to the obstacles' box (any_below's filter).
             if let Some(bx) = &setup.obstacle_box {
-                let lb = super::obstacle::signed_box_distance(bx, &g.centers[i]) - r - om;
+                let lb = if found.near_known {
+                    found.near[i]
+                } else {
+                    super::obstacle::signed_box_distance(bx, &centers[i]) - r
+                } - om;
                 if !lt(lb - motion.loose(Some(i)), below)
-                    || !lt(lb - motion.tight(Some(i), data, &g.centers), below)
+                    || !lt(lb - motion.tight(Some(i), data, centers), below)
                 {
                     continue;
                 }
             }
             for (k, ob) in setup.obstacles.iter().enumerate() {
-                let lb = ob.lower_bound(&g.centers[i], r);
+                let lb = if found.sphere_rows >> i & 1 == 1 {
+                    found.sphere[k * nb + i]
+                } else {
+                    ob.lower_bound(&centers[i], r)
+                };
                 if !lt(lb - (om + motion.loose(Some(i))), below) {
                     continue;
                 }
                 let b = &bodies[i];
-                let lb = lb.max(ob.box_lower_bound(&b.local_box, &g.cores[i], b.radius));
+                let lb = lb.max(ob.box_lower_bound(&b.local_box, &cores[i], b.radius));
                 if !lt(lb - (om + motion.loose(Some(i))), below) {
                     continue;
                 }
-                let required = om + motion.tight(Some(i), data, &g.centers);
+                let required = om + motion.tight(Some(i), data, centers);
                 if lt(lb - required, below) && violated(Check::Obstacle(k, i), required) {
                     break 'search true;
                 }
@@ -482,33 +527,39 @@ pub(crate) fn any_below_moving(
                 } else {
                     om
                 };
-                let lb = super::obstacle::signed_box_distance(bx, &op.pos) - o.bound_radius - least;
+                let lb = if found.near_known {
+                    found.object_near
+                } else {
+                    super::obstacle::signed_box_distance(bx, &op.pos) - o.bound_radius
+                } - least;
                 if !lt(lb - motion.loose(None), below)
-                    || !lt(lb - motion.tight(None, data, &g.centers), below)
+                    || !lt(lb - motion.tight(None, data, centers), below)
                 {
                     break 'search false;
                 }
             }
             for (k, ob) in setup.obstacles.iter().enumerate() {
                 let base = if ob.region { rule.object_region } else { om };
-                let lb = ob.lower_bound(&op.pos, o.bound_radius);
+                let lb = known!(found.object_sphere[k], {
+                    ob.lower_bound(&op.pos, o.bound_radius)
+                });
                 if !lt(lb - (base + motion.loose(None)), below) {
                     continue;
                 }
-                let lb = lb.max(ob.box_lower_bound(&o.local_box, op, 0.0));
+                let lb = lb.max(known!(found.object_boxed[k], {
+                    ob.box_lower_bound(&o.local_box, op, 0.0)
+                }));
                 if !lt(lb - (base + motion.loose(None)), below) {
                     continue;
                 }
-                let required = base + motion.tight(None, data, &g.centers);
+                let required = base + motion.tight(None, data, centers);
                 if lt(lb - required, below) && violated(Check::ObstacleObject(k), required) {
                     break 'search true;
                 }
             }
         }
         false
-    };
-    gdata.memo = memo;
-    found
+    }
 }
 
 /// One pair the branch and bound may measure exactly.
@@ -548,16 +599,23 @@ fn search(
     first: bool,
 ) -> Option<Closest> {
     let bodies = &geometry.bodies;
-    let mut queue = std::mem::take(&mut gdata.queue);
+    let GeometryData {
+        cores,
+        centers,
+        queue,
+        near,
+        inflate,
+        inflate_object,
+        found,
+    } = gdata;
     queue.clear();
-    let mut near = std::mem::take(&mut gdata.near);
-    let mut memo = std::mem::take(&mut gdata.memo);
-    let g: &GeometryData = gdata;
     // Per-body extra requirements (the swept check's motion bounds; 0 otherwise).
-    let inf = &g.inflate;
-    let inf_o = g.inflate_object;
+    let (cores, centers, inf, inf_o): (&[Pose], &[Vec3], &[f64], f64) =
+        (cores, centers, inflate, *inflate_object);
     let object_pose = object.map(|o| data.tcp.mul(&o.tcp_from_core));
     let held = object.zip(object_pose.as_ref());
+    setup.prepare(found, bodies.len(), object_pose);
+    let memo = &mut found.memo;
     let mut best: Option<Closest> = None;
     let mut best_c = below;
     // Measures `check` (noted in the placement's memo) and keeps it when it improves on the
@@ -565,8 +623,8 @@ fn search(
     let mut offer = |check: Check, required: f64, best: &mut Option<Closest>, best_c: &mut f64| {
         // The largest signed distance that would still improve on the best clearance.
         let cap = *best_c + required;
-        let measured = measure(geometry, setup, held, g, check, cap);
-        note(&mut memo, check, cap, measured.map(|m| m.2));
+        let measured = measure(geometry, setup, held, cores, check, cap);
+        note(memo, check, cap, measured.map(|m| m.2));
         if let Some((a, b, separation)) = measured {
             let c = Closest {
                 a,
@@ -587,7 +645,7 @@ fn search(
         } else {
             setup.table_margin
         } + inf[i];
-        let lb = g.centers[i].z - b.bound_radius - setup.table_z - required;
+        let lb = centers[i].z - b.bound_radius - setup.table_z - required;
         if lb < below {
             queue.push((lb, required, Check::Table(i)));
         }
@@ -601,7 +659,9 @@ fn search(
     let m = setup.self_margin;
     for (k, &(i, j)) in setup.pairs.iter().enumerate() {
         let required = m + inf[i] + inf[j];
-        let lb = lower_bound(bodies, g, i, j) - required;
+        let base = lower_bound(bodies, centers, i, j);
+        found.pair[k] = base;
+        let lb = base - required;
         if lb < below {
             queue.push((lb, required, Check::Pair(k)));
         }
@@ -610,23 +670,26 @@ fn search(
         for &i in &setup.object_bodies {
             let b = &bodies[i];
             let required = m + inf[i] + inf_o;
-            let lb = (g.centers[i] - op.pos).norm() - b.bound_radius - o.bound_radius - required;
+            let base = (centers[i] - op.pos).norm() - b.bound_radius - o.bound_radius;
+            found.object_body[i] = base;
+            let lb = base - required;
             if lb < below {
                 queue.push((lb, required, Check::ObjectBody(i)));
             }
         }
     }
+    found.bounded = true;
     // No finite bound yet: measure the most promising of these pairs first.
     if !best_c.is_finite()
         && !setup.obstacles.is_empty()
-        && let Some(h) = argmin_bound(&queue)
+        && let Some(h) = argmin_bound(queue)
     {
         let (_, required, check) = queue.swap_remove(h);
         offer(check, required, &mut best, &mut best_c);
     }
     let cut = best_c;
     if first && best.is_some() {
-        return finish(gdata, queue, near, memo, best);
+        return best;
     }
     let om = setup.obstacle_margin;
     // Which parties are near enough to the obstacles' box to need a bound per obstacle.
@@ -635,10 +698,10 @@ fn search(
     let mut object_near = true;
     if let Some(bx) = &setup.obstacle_box {
         for &i in &setup.obstacle_bodies {
-            let lb = super::obstacle::signed_box_distance(bx, &g.centers[i])
-                - bodies[i].bound_radius
-                - om
-                - inf[i];
+            let base =
+                super::obstacle::signed_box_distance(bx, &centers[i]) - bodies[i].bound_radius;
+            found.near[i] = base;
+            let lb = base - om - inf[i];
             near[i] = lb < cut;
         }
         if let Some((o, op)) = held {
@@ -648,11 +711,13 @@ fn search(
             } else {
                 om
             };
-            object_near =
-                super::obstacle::signed_box_distance(bx, &op.pos) - o.bound_radius - least - inf_o
-                    < cut;
+            let base = super::obstacle::signed_box_distance(bx, &op.pos) - o.bound_radius;
+            found.object_near = base;
+            object_near = base - least - inf_o < cut;
         }
+        found.near_known = true;
     }
+    let nb = bodies.len();
     for (k, ob) in setup.obstacles.iter().enumerate() {
         for &i in &setup.obstacle_bodies {
             if !near[i] {
@@ -660,10 +725,15 @@ fn search(
             }
             let required = om + inf[i];
             let b = &bodies[i];
-            let lb = ob.lower_bound(&g.centers[i], b.bound_radius) - required;
+            let sphere = ob.lower_bound(&centers[i], b.bound_radius);
+            if let Some(s) = found.sphere.get_mut(k * nb + i) {
+                *s = sphere;
+            }
+            let lb = sphere - required;
             if lb < cut {
                 // The boxes' bound where the sphere's does not prune.
-                let lb = lb.max(ob.box_lower_bound(&b.local_box, &g.cores[i], b.radius) - required);
+                let boxed = ob.box_lower_bound(&b.local_box, &cores[i], b.radius);
+                let lb = lb.max(boxed - required);
                 if lb < cut {
                     queue.push((lb, required, Check::Obstacle(k, i)));
                 }
@@ -671,19 +741,31 @@ fn search(
         }
         if let (Some((o, op)), true) = (held, object_near) {
             let required = if ob.region { rule.object_region } else { om } + inf_o;
-            let lb = ob.lower_bound(&op.pos, o.bound_radius) - required;
+            let lb = known!(found.object_sphere[k], {
+                ob.lower_bound(&op.pos, o.bound_radius)
+            }) - required;
             if lb < cut {
-                let lb = lb.max(ob.box_lower_bound(&o.local_box, op, 0.0) - required);
+                let boxed = known!(found.object_boxed[k], {
+                    ob.box_lower_bound(&o.local_box, op, 0.0)
+                });
+                let lb = lb.max(boxed - required);
                 if lb < cut {
                     queue.push((lb, required, Check::ObstacleObject(k)));
                 }
             }
         }
     }
+    if nb <= 64 {
+        for &i in &setup.obstacle_bodies {
+            if near[i] {
+                found.sphere_rows |= 1 << i;
+            }
+        }
+    }
     // The smallest bound first (usually the closest pair, which then prunes the rest), the
     // pairs still below its clearance in ascending order after it; a stable sort keeps equal
     // bounds in enumeration order.
-    if let Some(h) = argmin_bound(&queue) {
+    if let Some(h) = argmin_bound(queue) {
         queue.swap(0, h);
         let (lb, required, check) = queue[0];
         if lb < best_c {
@@ -704,7 +786,7 @@ fn search(
             }
         }
     }
-    finish(gdata, queue, near, memo, best)
+    best
 }
 
 /// The entry of the smallest bound (the first of equal ones), in [`f64::total_cmp`]'s order.
@@ -722,20 +804,6 @@ fn argmin_bound(queue: &[(f64, f64, Check)]) -> Option<usize> {
         }
     }
     (best.0 != usize::MAX).then_some(best.0)
-}
-
-/// Returns the scratch buffers to `gdata`, and `best`.
-fn finish(
-    gdata: &mut GeometryData,
-    queue: Vec<(f64, f64, Check)>,
-    near: Vec<bool>,
-    memo: Vec<Measured>,
-    best: Option<Closest>,
-) -> Option<Closest> {
-    gdata.queue = queue;
-    gdata.near = near;
-    gdata.memo = memo;
-    best
 }
 
 /// One exact query at the placed configuration: the pair, the cap it was asked with, and the
@@ -761,7 +829,7 @@ fn measure(
     geometry: &GeometryModel,
     setup: &CollisionSetup,
     held: Option<(&HeldObject, &Pose)>,
-    g: &GeometryData,
+    cores: &[Pose],
     check: Check,
     cap: f64,
 ) -> Option<(Party, Party, Separation)> {
@@ -769,7 +837,7 @@ fn measure(
     Some(match check {
         Check::Table(i) => {
             let b = &bodies[i];
-            let s = above_table(&b.core, b.radius, &g.cores[i], setup.table_z);
+            let s = above_table(&b.core, b.radius, &cores[i], setup.table_z);
             (Party::Body(i), Party::Table, s)
         }
         Check::ObjectTable => {
@@ -784,13 +852,7 @@ fn measure(
             let (i, j) = setup.pairs[k];
             let (bi, bj) = (&bodies[i], &bodies[j]);
             let s = separation_within(
-                &bi.core,
-                bi.radius,
-                &g.cores[i],
-                &bj.core,
-                bj.radius,
-                &g.cores[j],
-                cap,
+                &bi.core, bi.radius, &cores[i], &bj.core, bj.radius, &cores[j], cap,
             )?;
             (Party::Body(i), Party::Body(j), s)
         }
@@ -799,7 +861,7 @@ fn measure(
             let s = separation_within(
                 &b.core,
                 b.radius,
-                &g.cores[i],
+                &cores[i],
                 &ob.core,
                 ob.radius,
                 &ob.core_pose,
@@ -816,7 +878,7 @@ fn measure(
         Check::ObjectBody(i) => {
             let (o, op) = held?;
             let b = &bodies[i];
-            let s = separation_within(&b.core, b.radius, &g.cores[i], &o.core, 0.0, op, cap)?;
+            let s = separation_within(&b.core, b.radius, &cores[i], &o.core, 0.0, op, cap)?;
             (Party::Body(i), Party::Object, s)
         }
     })
@@ -1204,6 +1266,28 @@ mod tests {
                         spared += 1;
                     }
                 }
+                // The findings at a placement are the held object's: another object (or none)
+                // at the same placement is bounded and measured afresh.
+                let other = if object.is_some() { None } else { Some(&held) };
+                gdata.inflate.copy_from_slice(&tight[..n]);
+                gdata.inflate_object = tight[n];
+                let want = any_below(&geometry, &setup, other, &rule, &data, &mut gdata, below);
+                gdata.clear_inflation();
+                place(&model, &geometry, &mut data, &mut gdata, &q);
+                closest(&geometry, &setup, object, &rule, &data, &mut gdata);
+                let mut given = Given {
+                    loose: loose.clone(),
+                    tight: tight.clone(),
+                    asked: 0,
+                };
+                let got = any_below_moving(
+                    &geometry, &setup, other, &rule, &data, &mut gdata, below, &mut given,
+                );
+                assert_eq!(
+                    got,
+                    want.is_some(),
+                    "case {case} below {below}, other object"
+                );
             }
         }
         assert!(

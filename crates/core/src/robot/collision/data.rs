@@ -21,11 +21,88 @@ pub struct GeometryData {
     pub(crate) inflate: Vec<f64>,
     /// The same for the held object.
     pub(crate) inflate_object: f64,
-    /// The exact queries made since the last [`super::place`] (for a swept check of the
-    /// segment from this placement, which asks again about the pairs the waypoint check
-    /// measured).
-    pub(crate) memo: Vec<super::check::Measured>,
+    /// What the queries at the placed configuration found, for the later queries there (a
+    /// swept check of the segment from a waypoint asks again about the pairs the waypoint
+    /// check bounded and measured).
+    pub(crate) found: Found,
 }
+
+/// The bounds and exact queries at one placement, for one setup's geometry and one held
+/// object's pose ([`Found::key`]); margin-free, so any rule and requirement reuse them. A
+/// bound not computed yet is NaN.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Found {
+    /// The setup ([`super::CollisionSetup`]'s geometry id) and held object pose these are for;
+    /// `None` after a placement.
+    pub(crate) key: Option<(u64, Option<Pose>)>,
+    /// The exact queries.
+    pub(crate) memo: Vec<super::check::Measured>,
+    /// Whether `pair` and `object_body` hold every pair's bound.
+    pub(crate) bounded: bool,
+    /// Per enabled pair: the bounding spheres' distance.
+    pub(crate) pair: Vec<f64>,
+    /// Per body checked against the held object: its bounding sphere's distance to the
+    /// object's.
+    pub(crate) object_body: Vec<f64>,
+    /// Whether `near` and `object_near` hold every party's bound.
+    pub(crate) near_known: bool,
+    /// Per body checked against the obstacles: the signed distance from its sphere to the
+    /// obstacles' box.
+    pub(crate) near: Vec<f64>,
+    /// The same for the held object.
+    pub(crate) object_near: f64,
+    /// Per obstacle and body (obstacle-major): the sphere's bound, known for the bodies in
+    /// `sphere_rows` (a bit per body; none with more than 64 bodies).
+    pub(crate) sphere: Vec<f64>,
+    pub(crate) sphere_rows: u64,
+    /// Per obstacle: the held object's sphere bound and boxes' bound.
+    pub(crate) object_sphere: Vec<f64>,
+    pub(crate) object_boxed: Vec<f64>,
+}
+
+impl Found {
+    /// Makes these the findings for `key` (forgetting others): `pairs` enabled pairs,
+    /// `bodies` bodies and `obstacles` obstacles.
+    pub(crate) fn prepare(
+        &mut self,
+        key: (u64, Option<Pose>),
+        pairs: usize,
+        bodies: usize,
+        obstacles: usize,
+    ) {
+        if self.key == Some(key) {
+            return;
+        }
+        self.key = Some(key);
+        self.memo.clear();
+        self.bounded = false;
+        self.near_known = false;
+        self.pair.resize(pairs, 0.0);
+        self.object_body.resize(bodies, 0.0);
+        self.near.resize(bodies, 0.0);
+        let unknown = |v: &mut Vec<f64>, n: usize| {
+            v.resize(n, f64::NAN);
+            v.fill(f64::NAN);
+        };
+        self.sphere.resize(obstacles * bodies, 0.0);
+        self.sphere_rows = 0;
+        unknown(&mut self.object_sphere, obstacles);
+        unknown(&mut self.object_boxed, obstacles);
+    }
+}
+
+/// The place `$slot`, computed as `$value` when not known yet (NaN), written in place (no
+/// closure, so the bound's arithmetic stays inline in the search loops).
+macro_rules! known {
+    ($slot:expr, $value:expr) => {{
+        let slot: &mut f64 = &mut $slot;
+        if slot.is_nan() {
+            *slot = $value;
+        }
+        *slot
+    }};
+}
+pub(crate) use known;
 
 impl GeometryData {
     /// Drops the swept check's extra requirements (back to the plain clearances).
@@ -44,7 +121,7 @@ impl GeometryData {
             near: vec![true; n],
             inflate: vec![0.0; n],
             inflate_object: 0.0,
-            memo: Vec::with_capacity(16),
+            found: Found::default(),
         }
     }
 

@@ -157,7 +157,7 @@ impl Obstacle {
     /// this obstacle: the signed distance from `c` to the core's bounding box, less both radii.
     /// Signed, so that it bounds a penetration too: a centre inside the box at depth δ is
     /// freed by moving it δ + r + the rounding radius.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn lower_bound(&self, c: &Vec3, r: f64) -> f64 {
         let p = self.core_pose.rot.tr_mul(&(c - self.core_pose.pos));
         signed_box_distance(&self.aabb, &p) - r - self.radius
@@ -170,6 +170,7 @@ impl Obstacle {
     /// on all three: minus the least translation along one axis that separates them (a
     /// penetration is never deeper). Less both rounding radii. Tight for boxes lying on a
     /// board, where [`Self::lower_bound`]'s sphere is not.
+    #[inline]
     pub(crate) fn box_lower_bound(&self, local: &(Vec3, Vec3), pose: &Pose, r: f64) -> f64 {
         let (lo, hi) = local;
         let half = 0.5 * (hi - lo);
