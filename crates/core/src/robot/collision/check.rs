@@ -77,6 +77,9 @@ impl HeldObject {
 pub struct CollisionSetup {
     /// Body pairs checked (indices into the bodies, `a < b`).
     pub pairs: Vec<(usize, usize)>,
+    /// Per pair: the two bodies' bounding radii (the branch and bound's sphere bound reads
+    /// them beside the pair).
+    pub(crate) pair_radii: Vec<(f64, f64)>,
     /// Bodies checked against the table: every body that moves, except those within the table
     /// margin of it in the default configuration (the links the robot stands on).
     pub table_bodies: Vec<usize>,
@@ -180,6 +183,10 @@ impl CollisionSetup {
             })
             .collect();
         Self {
+            pair_radii: pairs
+                .iter()
+                .map(|&(i, j)| (bodies[i].bound_radius, bodies[j].bound_radius))
+                .collect(),
             pairs,
             table_bodies,
             object_bodies: (0..bodies.len()).filter(|&i| !bodies[i].tool).collect(),
@@ -271,6 +278,13 @@ pub fn place(
 #[inline]
 pub fn place_after_fk(geometry: &GeometryModel, data: &Data, gdata: &mut GeometryData) {
     gdata.found.key = None;
+    place_bodies(geometry, data, gdata);
+}
+
+/// The body of [`place_after_fk`], compiled for the baseline and for AVX and chosen at run
+/// time (the same IEEE operations, so the same bits).
+#[multiversion::multiversion(targets("x86_64+avx"))]
+fn place_bodies(geometry: &GeometryModel, data: &Data, gdata: &mut GeometryData) {
     for ((b, pose), c) in geometry
         .bodies
         .iter()
@@ -445,11 +459,11 @@ pub(crate) fn any_below_moving(
             }
         }
         let m = setup.self_margin;
-        for (k, &(i, j)) in setup.pairs.iter().enumerate() {
+        for (k, (&(i, j), &(ri, rj))) in setup.pairs.iter().zip(&setup.pair_radii).enumerate() {
             let lb = if found.bounded {
                 found.pair[k]
             } else {
-                lower_bound(bodies, centers, i, j)
+                (centers[i] - centers[j]).norm() - ri - rj
             };
             if !lt(
                 lb - (m + motion.loose(Some(i)) + motion.loose(Some(j))),
@@ -586,8 +600,10 @@ pub(crate) enum Check {
 /// table and the held object are bounded first and the one of smallest bound is measured, so
 /// that the obstacles are bounded against a finite clearance: a body far from every obstacle
 /// then costs one box test. The result is the smallest clearance (of the pairs below
-/// `below`); among exactly equal clearances, the pair measured first.
+/// `below`); among exactly equal clearances, the pair measured first. Compiled for the
+/// baseline and for AVX and chosen at run time (the same IEEE operations, so the same bits).
 #[allow(clippy::too_many_arguments)]
+#[multiversion::multiversion(targets("x86_64+avx"))]
 fn search(
     geometry: &GeometryModel,
     setup: &CollisionSetup,
@@ -657,9 +673,10 @@ fn search(
         }
     }
     let m = setup.self_margin;
-    for (k, &(i, j)) in setup.pairs.iter().enumerate() {
+    for (k, (&(i, j), &(ri, rj))) in setup.pairs.iter().zip(&setup.pair_radii).enumerate() {
         let required = m + inf[i] + inf[j];
-        let base = lower_bound(bodies, centers, i, j);
+        // `lower_bound`, the radii beside the pair.
+        let base = (centers[i] - centers[j]).norm() - ri - rj;
         found.pair[k] = base;
         let lb = base - required;
         if lb < below {

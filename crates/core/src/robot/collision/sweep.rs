@@ -214,16 +214,7 @@ impl SweepRadii {
     /// body): [`Self::body_bound`] for all of them at once, summed in the same order, so the
     /// same bits.
     pub fn body_bounds(&self, e: &[f64], out: &mut [f64]) {
-        let nb = out.len();
-        out.iter_mut().for_each(|x| *x = 0.0);
-        if nb == 0 {
-            return;
-        }
-        for (col, e) in self.body_by_joint.chunks_exact(nb).zip(e) {
-            for (x, r) in out.iter_mut().zip(col) {
-                *x += r * e;
-            }
-        }
+        body_bounds_by_joint(&self.body_by_joint, e, out);
     }
 
     /// The displacement bound of body `b` given the joints' excursions `e`.
@@ -271,6 +262,23 @@ impl super::check::Motion for IntervalMotion<'_> {
                     .party_bound(b, data, centers, self.object_centre, self.e, om);
         }
         self.tight[k]
+    }
+}
+
+/// [`SweepRadii::body_bounds`] over its joint-major radii, compiled for the baseline and for
+/// AVX and chosen at run time (each body's sum in the same order either way, so the same
+/// bits).
+#[multiversion::multiversion(targets("x86_64+avx"))]
+fn body_bounds_by_joint(by_joint: &[f64], e: &[f64], out: &mut [f64]) {
+    let nb = out.len();
+    out.iter_mut().for_each(|x| *x = 0.0);
+    if nb == 0 {
+        return;
+    }
+    for (col, e) in by_joint.chunks_exact(nb).zip(e) {
+        for (x, r) in out.iter_mut().zip(col) {
+            *x += r * e;
+        }
     }
 }
 
