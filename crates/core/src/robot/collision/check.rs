@@ -1254,57 +1254,56 @@ mod tests {
                 .iter()
                 .map(|t| t + [0.0, rng.random_range(0.0..0.05)][case % 2])
                 .collect();
-            for below in [-0.01, 0.0, 1e-12, 0.005, 0.03] {
+            // The reference: `any_below` with the tight bounds as the inflation.
+            let reference = |object, below, data: &mut Data, gdata: &mut GeometryData| {
                 gdata.inflate.copy_from_slice(&tight[..n]);
                 gdata.inflate_object = tight[n];
-                place(&model, &geometry, &mut data, &mut gdata, &q);
-                let want = any_below(&geometry, &setup, object, &rule, &data, &mut gdata, below);
+                place(&model, &geometry, data, gdata, &q);
+                let want = any_below(&geometry, &setup, object, &rule, data, gdata, below);
                 gdata.clear_inflation();
-                for after_closest in [false, true] {
-                    place(&model, &geometry, &mut data, &mut gdata, &q);
-                    if after_closest {
-                        closest(&geometry, &setup, object, &rule, &data, &mut gdata);
-                    }
-                    let mut given = Given {
-                        loose: loose.clone(),
-                        tight: tight.clone(),
-                        asked: 0,
-                    };
-                    let got = any_below_moving(
-                        &geometry, &setup, object, &rule, &data, &mut gdata, below, &mut given,
-                    );
-                    assert_eq!(got, want.is_some(), "case {case} below {below}");
-                    if got {
-                        violated += 1;
-                    } else {
-                        certified += 1;
-                    }
-                    if given.asked < n {
-                        spared += 1;
-                    }
+                want.is_some()
+            };
+            // The decision from a fresh placement, after `closest` there for `first` (the
+            // held object it was asked with) when given; and how many tight bounds it asked.
+            let moving = |object,
+                          first: Option<Option<&HeldObject>>,
+                          below,
+                          data: &mut Data,
+                          gdata: &mut GeometryData| {
+                place(&model, &geometry, data, gdata, &q);
+                if let Some(first) = first {
+                    closest(&geometry, &setup, first, &rule, data, gdata);
                 }
-                // The findings at a placement are the held object's: another object (or none)
-                // at the same placement is bounded and measured afresh.
-                let other = if object.is_some() { None } else { Some(&held) };
-                gdata.inflate.copy_from_slice(&tight[..n]);
-                gdata.inflate_object = tight[n];
-                let want = any_below(&geometry, &setup, other, &rule, &data, &mut gdata, below);
-                gdata.clear_inflation();
-                place(&model, &geometry, &mut data, &mut gdata, &q);
-                closest(&geometry, &setup, object, &rule, &data, &mut gdata);
                 let mut given = Given {
                     loose: loose.clone(),
                     tight: tight.clone(),
                     asked: 0,
                 };
                 let got = any_below_moving(
-                    &geometry, &setup, other, &rule, &data, &mut gdata, below, &mut given,
+                    &geometry, &setup, object, &rule, data, gdata, below, &mut given,
                 );
-                assert_eq!(
-                    got,
-                    want.is_some(),
-                    "case {case} below {below}, other object"
-                );
+                (got, given.asked)
+            };
+            for below in [-0.01, 0.0, 1e-12, 0.005, 0.03] {
+                let want = reference(object, below, &mut data, &mut gdata);
+                for first in [None, Some(object)] {
+                    let (got, asked) = moving(object, first, below, &mut data, &mut gdata);
+                    assert_eq!(got, want, "case {case} below {below}");
+                    if got {
+                        violated += 1;
+                    } else {
+                        certified += 1;
+                    }
+                    if asked < n {
+                        spared += 1;
+                    }
+                }
+                // The findings at a placement are the held object's: another object (or none)
+                // at the same placement is bounded and measured afresh.
+                let other = if object.is_some() { None } else { Some(&held) };
+                let want = reference(other, below, &mut data, &mut gdata);
+                let (got, _) = moving(other, Some(object), below, &mut data, &mut gdata);
+                assert_eq!(got, want, "case {case} below {below}, other object");
             }
         }
         assert!(
