@@ -515,7 +515,11 @@ pub(crate) fn any_below_moving(
                 }
             }
             for (k, ob) in setup.obstacles.iter().enumerate() {
-                let lb = if found.sphere_rows >> i & 1 == 1 {
+                let lb = if found
+                    .sphere_rows
+                    .checked_shr(i as u32)
+                    .is_some_and(|m| m & 1 == 1)
+                {
                     found.sphere[k * nb + i]
                 } else {
                     ob.lower_bound(&centers[i], r)
