@@ -38,6 +38,9 @@ pub struct HeldObject {
     pub(crate) bound_radius: f64,
     /// The core's bounding box in the core frame (min, max corners).
     pub(crate) local_box: (Vec3, Vec3),
+    /// Names this object's shape for [`GeometryData`]'s findings at a placement (fresh per
+    /// constructor call; a clone is the same shape).
+    pub(crate) id: u64,
 }
 
 impl HeldObject {
@@ -51,6 +54,7 @@ impl HeldObject {
             tcp_from_core: tcp_from_object,
             bound_radius: h.norm(),
             local_box: (-h, h),
+            id: fresh_geometry_id(),
         }
     }
 
@@ -68,6 +72,7 @@ impl HeldObject {
                 Vec3::new(-r, -0.5 * height, -r),
                 Vec3::new(r, 0.5 * height, r),
             ),
+            id: fresh_geometry_id(),
         }
     }
 }
@@ -76,27 +81,27 @@ impl HeldObject {
 #[derive(Clone, Debug)]
 pub struct CollisionSetup {
     /// Body pairs checked (indices into the bodies, `a < b`).
-    pub pairs: Vec<(usize, usize)>,
+    pub(crate) pairs: Vec<(usize, usize)>,
     /// Per pair: the two bodies' bounding radii (the branch and bound's sphere bound reads
     /// them beside the pair).
     pub(crate) pair_radii: Vec<(f64, f64)>,
     /// Bodies checked against the table: every body that moves, except those within the table
     /// margin of it in the default configuration (the links the robot stands on).
-    pub table_bodies: Vec<usize>,
+    pub(crate) table_bodies: Vec<usize>,
     /// Bodies checked against the held object (those that do not move with the tool).
-    pub object_bodies: Vec<usize>,
+    pub(crate) object_bodies: Vec<usize>,
     /// Table plane height (m).
-    pub table_z: f64,
+    pub(crate) table_z: f64,
     /// Required distance between robot bodies, and between the object and the arm (m).
     pub self_margin: f64,
     /// Required distance from the table (m).
     pub table_margin: f64,
     /// The scene's obstacles, checked against every moving body and the held object.
-    pub obstacles: Vec<super::Obstacle>,
+    pub(crate) obstacles: Vec<super::Obstacle>,
     /// Required distance from an obstacle (m).
     pub obstacle_margin: f64,
     /// Bodies checked against the obstacles: every body that moves.
-    pub obstacle_bodies: Vec<usize>,
+    pub(crate) obstacle_bodies: Vec<usize>,
     /// A box around every obstacle (each core's box in the base frame grown by its rounding
     /// radius): a body farther from it than a query cares about skips every obstacle.
     pub(crate) obstacle_box: Option<(Vec3, Vec3)>,
@@ -105,7 +110,7 @@ pub struct CollisionSetup {
     pub(crate) geometry_id: u64,
 }
 
-/// A fresh [`CollisionSetup::geometry_id`].
+/// A fresh [`CollisionSetup::geometry_id`] or [`HeldObject::id`].
 fn fresh_geometry_id() -> u64 {
     static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
     NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
@@ -215,11 +220,16 @@ impl CollisionSetup {
         self
     }
 
-    /// The key of [`GeometryData`]'s findings for this setup with the held object at
-    /// `object_pose`, sized for it.
-    fn prepare(&self, found: &mut super::data::Found, bodies: usize, object_pose: Option<Pose>) {
+    /// The key of [`GeometryData`]'s findings for this setup with the held object (its
+    /// shape and core pose), sized for it.
+    fn prepare(
+        &self,
+        found: &mut super::data::Found,
+        bodies: usize,
+        held: Option<(&HeldObject, &Pose)>,
+    ) {
         found.prepare(
-            (self.geometry_id, object_pose),
+            (self.geometry_id, held.map(|(o, p)| (o.id, *p))),
             self.pairs.len(),
             bodies,
             self.obstacles.len(),
@@ -414,7 +424,7 @@ pub(crate) fn any_below_moving(
     let (cores, centers): (&[Pose], &[Vec3]) = (cores, centers);
     let object_pose = object.map(|o| data.tcp.mul(&o.tcp_from_core));
     let held = object.zip(object_pose.as_ref());
-    setup.prepare(found, bodies.len(), object_pose);
+    setup.prepare(found, bodies.len(), held);
     let memo = &mut found.memo;
     let nb = bodies.len();
     // Whether the pair keeps less than `required` + `below`, by the memo or an exact query
@@ -634,7 +644,7 @@ fn search(
         (cores, centers, inflate, *inflate_object);
     let object_pose = object.map(|o| data.tcp.mul(&o.tcp_from_core));
     let held = object.zip(object_pose.as_ref());
-    setup.prepare(found, bodies.len(), object_pose);
+    setup.prepare(found, bodies.len(), held);
     let memo = &mut found.memo;
     let mut best: Option<Closest> = None;
     let mut best_c = below;
@@ -1240,6 +1250,13 @@ mod tests {
     #[test]
     fn the_moving_decision_is_the_inflated_search() {
         let (model, geometry, setup, held, rule) = fixture();
+        // A wider cylinder held at the same pose: the same core pose, another shape.
+        let wider = HeldObject::cylinder(
+            0.16,
+            0.3,
+            Pose::new(crate::math::Mat3::identity(), Vec3::new(0.0, 0.0, 0.05)),
+        );
+        assert_eq!(wider.tcp_from_core, held.tcp_from_core);
         let mut data = Data::new(&model);
         let mut gdata = GeometryData::new(&geometry);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
@@ -1308,6 +1325,12 @@ mod tests {
                 let want = reference(other, below, &mut data, &mut gdata);
                 let (got, _) = moving(other, Some(object), below, &mut data, &mut gdata);
                 assert_eq!(got, want, "case {case} below {below}, other object");
+                // And so is another object's shape at the same pose.
+                if object.is_some() {
+                    let want = reference(Some(&wider), below, &mut data, &mut gdata);
+                    let (got, _) = moving(Some(&wider), Some(object), below, &mut data, &mut gdata);
+                    assert_eq!(got, want, "case {case} below {below}, a wider object");
+                }
             }
         }
         assert!(

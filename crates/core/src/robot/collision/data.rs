@@ -32,9 +32,9 @@ pub struct GeometryData {
 /// bound not computed yet is NaN.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Found {
-    /// The setup ([`super::CollisionSetup`]'s geometry id) and held object pose these are for;
-    /// `None` after a placement.
-    pub(crate) key: Option<(u64, Option<Pose>)>,
+    /// The setup ([`super::CollisionSetup`]'s geometry id) and the held object (its id and
+    /// core pose) these are for; `None` after a placement.
+    pub(crate) key: Option<(u64, Option<(u64, Pose)>)>,
     /// The exact queries.
     pub(crate) memo: Vec<super::check::Measured>,
     /// Whether `pair` and `object_body` hold every pair's bound.
@@ -65,7 +65,7 @@ impl Found {
     /// `bodies` bodies and `obstacles` obstacles.
     pub(crate) fn prepare(
         &mut self,
-        key: (u64, Option<Pose>),
+        key: (u64, Option<(u64, Pose)>),
         pairs: usize,
         bodies: usize,
         obstacles: usize,
