@@ -54,7 +54,7 @@ impl HeldObject {
             tcp_from_core: tcp_from_object,
             bound_radius: h.norm(),
             local_box: (-h, h),
-            id: fresh_geometry_id(),
+            id: fresh_id(),
         }
     }
 
@@ -72,7 +72,7 @@ impl HeldObject {
                 Vec3::new(-r, -0.5 * height, -r),
                 Vec3::new(r, 0.5 * height, r),
             ),
-            id: fresh_geometry_id(),
+            id: fresh_id(),
         }
     }
 }
@@ -111,7 +111,7 @@ pub struct CollisionSetup {
 }
 
 /// A fresh [`CollisionSetup::geometry_id`] or [`HeldObject::id`].
-fn fresh_geometry_id() -> u64 {
+fn fresh_id() -> u64 {
     static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
     NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
@@ -200,7 +200,7 @@ impl CollisionSetup {
             table_margin,
             obstacles: Vec::new(),
             obstacle_box: None,
-            geometry_id: fresh_geometry_id(),
+            geometry_id: fresh_id(),
             obstacle_margin: 0.0,
             obstacle_bodies: (0..bodies.len())
                 .filter(|&i| bodies[i].after_joint.is_some())
@@ -216,7 +216,7 @@ impl CollisionSetup {
             .reduce(|a, b| (a.0.inf(&b.0), a.1.sup(&b.1)));
         self.obstacles = obstacles;
         self.obstacle_margin = margin;
-        self.geometry_id = fresh_geometry_id();
+        self.geometry_id = fresh_id();
         self
     }
 
@@ -324,7 +324,20 @@ fn pair_separation(bodies: &[Body], data: &GeometryData, i: usize, j: usize) -> 
 
 #[inline(always)]
 fn lower_bound(bodies: &[Body], centers: &[Vec3], i: usize, j: usize) -> f64 {
-    (centers[i] - centers[j]).norm() - bodies[i].bound_radius - bodies[j].bound_radius
+    sphere_gap(
+        centers,
+        i,
+        j,
+        bodies[i].bound_radius,
+        bodies[j].bound_radius,
+    )
+}
+
+/// The distance between the bounding spheres of radii `ri`, `rj` around bodies `i` and `j`
+/// (negative when they overlap): a lower bound on the pair's signed distance.
+#[inline(always)]
+fn sphere_gap(centers: &[Vec3], i: usize, j: usize, ri: f64, rj: f64) -> f64 {
+    (centers[i] - centers[j]).norm() - ri - rj
 }
 
 /// Signed distance of bodies `i` and `j` at the placed configuration, or `None` when their
@@ -473,7 +486,7 @@ pub(crate) fn any_below_moving(
             let lb = if found.bounded {
                 found.pair[k]
             } else {
-                (centers[i] - centers[j]).norm() - ri - rj
+                sphere_gap(centers, i, j, ri, rj)
             };
             if !lt(
                 lb - (m + motion.loose(Some(i)) + motion.loose(Some(j))),
@@ -689,8 +702,7 @@ fn search(
     let m = setup.self_margin;
     for (k, (&(i, j), &(ri, rj))) in setup.pairs.iter().zip(&setup.pair_radii).enumerate() {
         let required = m + inf[i] + inf[j];
-        // `lower_bound`, the radii beside the pair.
-        let base = (centers[i] - centers[j]).norm() - ri - rj;
+        let base = sphere_gap(centers, i, j, ri, rj);
         found.pair[k] = base;
         let lb = base - required;
         if lb < below {

@@ -105,7 +105,9 @@ macro_rules! known {
 pub(crate) use known;
 
 impl GeometryData {
-    /// Drops the swept check's extra requirements (back to the plain clearances).
+    /// Drops the swept check's extra requirements (back to the plain clearances). The tests'
+    /// reference for the swept decision (`any_below` inflated) needs it.
+    #[cfg(test)]
     pub(crate) fn clear_inflation(&mut self) {
         self.inflate.iter_mut().for_each(|x| *x = 0.0);
         self.inflate_object = 0.0;

@@ -12,7 +12,7 @@
 //! cannot touch on the sub-interval; otherwise it is halved, so a collision between two
 //! waypoints cannot be missed, and no fixed sub-sampling is involved.
 
-use super::check::{Closest, FrameRule, HeldObject, any_below_moving, closest, place};
+use super::check::{Closest, FrameRule, HeldObject, Motion as _, any_below_moving, closest, place};
 use super::{CollisionSetup, GeometryData, GeometryModel};
 use crate::math::spline::JointSpline;
 use crate::robot::model::JointKind;
@@ -137,7 +137,9 @@ impl SweepRadii {
     /// tightened by the configuration at its start (placed in `data`, `gdata`): the distance
     /// from a point to joint `j`'s axis during the interval is at most its distance to joint
     /// `j`'s origin at the start, plus how far the point and the origin can move at all (the
-    /// configuration-independent bounds). Writes the bounds into `gdata`'s inflation.
+    /// configuration-independent bounds). Writes the bounds into `gdata`'s inflation: the tests'
+    /// reference; the check itself asks for each party's bound lazily (`IntervalMotion`).
+    #[cfg(test)]
     pub(crate) fn inflate(
         &self,
         data: &Data,
@@ -445,15 +447,26 @@ pub fn sweep_segment(
                 return (None, 1);
             }
             // Or every pair's clearance is at least `c`, so it keeps its inflated requirement
-            // when `c` exceeds the largest sum of its two parties' bounds.
-            let object_centre = object.map(|o| data.tcp.mul(&o.tcp_from_core).pos);
-            radii.inflate(data, gdata, object_centre, &scratch.e);
+            // when `c` exceeds the largest sum of its two parties' bounds (every tight bound,
+            // those the decision computed kept).
+            let bodies = gdata.inflate.len();
+            let mut motion = IntervalMotion {
+                radii,
+                e: &scratch.e,
+                object_centre: object.map(|o| data.tcp.mul(&o.tcp_from_core).pos),
+                loose: &scratch.loose,
+                tight: &mut scratch.tight,
+                om: None,
+            };
+            for b in 0..bodies {
+                motion.tight(Some(b), data, &gdata.centers);
+            }
+            let object_bound = object.map(|_| motion.tight(None, data, &gdata.centers));
             let t = setup.largest_inflation(
-                &gdata.inflate,
-                object.map(|_| gdata.inflate_object),
+                &scratch.tight[..bodies],
+                object_bound,
                 rule.object_table.is_some(),
             );
-            gdata.clear_inflation();
             if c - t >= CERTIFY_EPS {
                 return (None, 1);
             }
