@@ -603,8 +603,9 @@ pub(crate) fn any_below_moving(
     }
 }
 
-/// One pair the branch and bound may measure exactly.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// One pair the branch and bound may measure exactly. The derived order (the variants as
+/// listed, then their indices) breaks ties between exactly equal clearances.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub(crate) enum Check {
     /// Body against the table.
     Table(usize),
@@ -612,23 +613,44 @@ pub(crate) enum Check {
     ObjectTable,
     /// An enabled robot pair (index into [`CollisionSetup::pairs`]).
     Pair(usize),
+    /// Body `i` against the held object.
+    ObjectBody(usize),
     /// Obstacle `k` against body `i`.
     Obstacle(usize, usize),
     /// Obstacle `k` against the held object.
     ObstacleObject(usize),
-    /// Body `i` against the held object.
-    ObjectBody(usize),
+}
+
+/// How far (m) a pair's lower bound may exceed the best clearance and the pair still be
+/// measured: a bound that is exact but for rounding (a box against a box apart along an axis)
+/// can exceed the pair's measured clearance by a few ulps, and a pair that ties the best must
+/// be measured for the tie to go by [`Check`]'s order. Far above rounding (≈ 1e-15 m at a
+/// metre), far below anything a margin resolves.
+const TIE_SLACK: f64 = 1e-9;
+
+impl Check {
+    /// Whether the pair involves the held object.
+    fn needs_object(self) -> bool {
+        matches!(
+            self,
+            Check::ObjectTable | Check::ObjectBody(_) | Check::ObstacleObject(_)
+        )
+    }
 }
 
 /// Branch and bound over every checked pair: a lower bound on each pair's clearance (bounding
 /// spheres, an obstacle's box, the table's support), then the exact queries in ascending order
-/// of bound until the next bound is not below the best clearance found (or, with `first`, until
-/// the first clearance below `below`). Without a finite `below` the robot's own pairs, the
-/// table and the held object are bounded first and the one of smallest bound is measured, so
-/// that the obstacles are bounded against a finite clearance: a body far from every obstacle
-/// then costs one box test. The result is the smallest clearance (of the pairs below
-/// `below`); among exactly equal clearances, the pair measured first. Compiled for the
-/// baseline and for AVX and chosen at run time (the same IEEE operations, so the same bits).
+/// of bound until the next bound exceeds the best clearance found (or, with `first`, until
+/// the first clearance below `below`). Without a finite `below` the pair closest at the
+/// previous such query with this setup ([`GeometryData`]'s hint; successive waypoints usually
+/// share it) is measured before any bound, so that only the pairs whose bound does not exceed
+/// its clearance are queued. Without a hint, the robot's own pairs, the table and the held
+/// object are bounded first and the one of smallest bound is measured, so that the obstacles
+/// are bounded against a finite clearance: a body far from every obstacle then costs one box
+/// test. The result is the smallest clearance (of the pairs below `below`); among exactly
+/// equal clearances, the first in [`Check`]'s order, so the result does not depend on the
+/// order of the queries (nor on the hint). Compiled for the baseline and for AVX and chosen at
+/// run time (the same IEEE operations, so the same bits).
 #[allow(clippy::too_many_arguments)]
 #[multiversion::multiversion(targets("x86_64+avx"))]
 fn search(
@@ -650,6 +672,7 @@ fn search(
         inflate,
         inflate_object,
         found,
+        hint,
     } = gdata;
     queue.clear();
     // Per-body extra requirements (the swept check's motion bounds; 0 otherwise).
@@ -659,27 +682,73 @@ fn search(
     let held = object.zip(object_pose.as_ref());
     setup.prepare(found, bodies.len(), held);
     let memo = &mut found.memo;
-    let mut best: Option<Closest> = None;
+    let mut best: Option<(Closest, Check)> = None;
     let mut best_c = below;
     // Measures `check` (noted in the placement's memo) and keeps it when it improves on the
-    // best clearance.
-    let mut offer = |check: Check, required: f64, best: &mut Option<Closest>, best_c: &mut f64| {
-        // The largest signed distance that would still improve on the best clearance.
-        let cap = *best_c + required;
-        let measured = measure(geometry, setup, held, cores, check, cap);
-        note(memo, check, cap, measured.map(|m| m.2));
-        if let Some((a, b, separation)) = measured {
-            let c = Closest {
-                a,
-                b,
-                separation,
-                required,
+    // best clearance: a smaller clearance, or an equal one of a check earlier in `Check`'s
+    // order.
+    let mut offer =
+        |check: Check, required: f64, best: &mut Option<(Closest, Check)>, best_c: &mut f64| {
+            // The largest signed distance that could still improve on (or tie) the best
+            // clearance, with the slack for rounding.
+            let cap = *best_c + required + TIE_SLACK;
+            let measured = measure(geometry, setup, held, cores, check, cap);
+            note(memo, check, cap, measured.map(|m| m.2));
+            if let Some((a, b, separation)) = measured {
+                let c = Closest {
+                    a,
+                    b,
+                    separation,
+                    required,
+                };
+                let x = c.clearance();
+                if x < *best_c || (x == *best_c && best.is_some_and(|(_, k)| check < k)) {
+                    *best_c = x;
+                    *best = Some((c, check));
+                }
+            }
+        };
+    let m = setup.self_margin;
+    let om = setup.obstacle_margin;
+    // The hint, measured first (with the requirement the loops below give it).
+    let hinted = match *hint {
+        Some((id, h)) if id == setup.geometry_id && !below.is_finite() => {
+            let required = match h {
+                Check::Table(i) => Some(
+                    if bodies[i].tool {
+                        rule.tool_table
+                    } else {
+                        setup.table_margin
+                    } + inf[i],
+                ),
+                Check::ObjectTable => rule.object_table.map(|r| r + inf_o),
+                Check::Pair(k) => {
+                    let (i, j) = setup.pairs[k];
+                    Some(m + inf[i] + inf[j])
+                }
+                Check::ObjectBody(i) => Some(m + inf[i] + inf_o),
+                Check::Obstacle(_, i) => Some(om + inf[i]),
+                Check::ObstacleObject(k) => Some(
+                    if setup.obstacles[k].region {
+                        rule.object_region
+                    } else {
+                        om
+                    } + inf_o,
+                ),
             };
-            if c.clearance() < *best_c {
-                *best_c = c.clearance();
-                *best = Some(c);
+            match (required, held.is_some() || !h.needs_object()) {
+                (Some(required), true) => {
+                    offer(h, required, &mut best, &mut best_c);
+                    Some(h)
+                }
+                _ => None,
             }
         }
+        _ => None,
+    };
+    // Whether a pair of bound `lb` is queued: one that may improve on (or tie) the best.
+    let queued = |lb: f64, best_c: f64, check: Check| {
+        lb < below && lb <= best_c + TIE_SLACK && hinted != Some(check)
     };
     for &i in &setup.table_bodies {
         let b = &bodies[i];
@@ -689,23 +758,22 @@ fn search(
             setup.table_margin
         } + inf[i];
         let lb = centers[i].z - b.bound_radius - setup.table_z - required;
-        if lb < below {
+        if queued(lb, best_c, Check::Table(i)) {
             queue.push((lb, required, Check::Table(i)));
         }
     }
     if let (Some((o, op)), Some(required)) = (held, rule.object_table.map(|r| r + inf_o)) {
         let lb = op.pos.z - o.bound_radius - setup.table_z - required;
-        if lb < below {
+        if queued(lb, best_c, Check::ObjectTable) {
             queue.push((lb, required, Check::ObjectTable));
         }
     }
-    let m = setup.self_margin;
     for (k, (&(i, j), &(ri, rj))) in setup.pairs.iter().zip(&setup.pair_radii).enumerate() {
         let required = m + inf[i] + inf[j];
         let base = sphere_gap(centers, i, j, ri, rj);
         found.pair[k] = base;
         let lb = base - required;
-        if lb < below {
+        if queued(lb, best_c, Check::Pair(k)) {
             queue.push((lb, required, Check::Pair(k)));
         }
     }
@@ -716,7 +784,7 @@ fn search(
             let base = (centers[i] - op.pos).norm() - b.bound_radius - o.bound_radius;
             found.object_body[i] = base;
             let lb = base - required;
-            if lb < below {
+            if queued(lb, best_c, Check::ObjectBody(i)) {
                 queue.push((lb, required, Check::ObjectBody(i)));
             }
         }
@@ -732,9 +800,8 @@ fn search(
     }
     let cut = best_c;
     if first && best.is_some() {
-        return best;
+        return best.map(|b| b.0);
     }
-    let om = setup.obstacle_margin;
     // Which parties are near enough to the obstacles' box to need a bound per obstacle.
     near.clear();
     near.resize(bodies.len(), true);
@@ -745,7 +812,7 @@ fn search(
                 super::obstacle::signed_box_distance(bx, &centers[i]) - bodies[i].bound_radius;
             found.near[i] = base;
             let lb = base - om - inf[i];
-            near[i] = lb < cut;
+            near[i] = lb <= cut + TIE_SLACK;
         }
         if let Some((o, op)) = held {
             // The least requirement any obstacle asks of the object.
@@ -756,7 +823,7 @@ fn search(
             };
             let base = super::obstacle::signed_box_distance(bx, &op.pos) - o.bound_radius;
             found.object_near = base;
-            object_near = base - least - inf_o < cut;
+            object_near = base - least - inf_o <= cut + TIE_SLACK;
         }
         found.near_known = true;
     }
@@ -773,11 +840,11 @@ fn search(
                 *s = sphere;
             }
             let lb = sphere - required;
-            if lb < cut {
+            if lb <= cut + TIE_SLACK {
                 // The boxes' bound where the sphere's does not prune.
                 let boxed = ob.box_lower_bound(&b.local_box, &cores[i], b.radius);
                 let lb = lb.max(boxed - required);
-                if lb < cut {
+                if queued(lb, cut, Check::Obstacle(k, i)) {
                     queue.push((lb, required, Check::Obstacle(k, i)));
                 }
             }
@@ -787,12 +854,12 @@ fn search(
             let lb = known!(found.object_sphere[k], {
                 ob.lower_bound(&op.pos, o.bound_radius)
             }) - required;
-            if lb < cut {
+            if lb <= cut + TIE_SLACK {
                 let boxed = known!(found.object_boxed[k], {
                     ob.box_lower_bound(&o.local_box, op, 0.0)
                 });
                 let lb = lb.max(boxed - required);
-                if lb < cut {
+                if queued(lb, cut, Check::ObstacleObject(k)) {
                     queue.push((lb, required, Check::ObstacleObject(k)));
                 }
             }
@@ -806,19 +873,20 @@ fn search(
         }
     }
     // The smallest bound first (usually the closest pair, which then prunes the rest), the
-    // pairs still below its clearance in ascending order after it; a stable sort keeps equal
-    // bounds in enumeration order.
+    // pairs whose bound does not exceed its clearance (by more than `TIE_SLACK`: such a pair
+    // may tie it) in ascending order after it; a stable sort keeps equal bounds in
+    // enumeration order.
     if let Some(h) = argmin_bound(queue) {
         queue.swap(0, h);
         let (lb, required, check) = queue[0];
-        if lb < best_c {
+        if lb <= best_c + TIE_SLACK {
             offer(check, required, &mut best, &mut best_c);
             if !(first && best.is_some()) {
                 let rest = &mut queue[1..];
-                let kept = partition_below(rest, best_c);
+                let kept = partition_within(rest, best_c + TIE_SLACK);
                 rest[..kept].sort_by(|a, b| a.0.total_cmp(&b.0));
                 for &(lb, required, check) in &rest[..kept] {
-                    if lb >= best_c {
+                    if lb > best_c + TIE_SLACK {
                         break;
                     }
                     offer(check, required, &mut best, &mut best_c);
@@ -829,7 +897,10 @@ fn search(
             }
         }
     }
-    best
+    if !below.is_finite() {
+        *hint = best.map(|b| (setup.geometry_id, b.1));
+    }
+    best.map(|b| b.0)
 }
 
 /// The entry of the smallest bound (the first of equal ones), in [`f64::total_cmp`]'s order.
@@ -927,12 +998,12 @@ fn measure(
     })
 }
 
-/// Moves the entries whose bound is below `c` to the front, keeping their order; returns how
+/// Moves the entries whose bound is at most `c` to the front, keeping their order; returns how
 /// many there are.
-fn partition_below(v: &mut [(f64, f64, Check)], c: f64) -> usize {
+fn partition_within(v: &mut [(f64, f64, Check)], c: f64) -> usize {
     let mut n = 0;
     for i in 0..v.len() {
-        if v[i].0 < c {
+        if v[i].0 <= c {
             v.swap(n, i);
             n += 1;
         }
@@ -1235,6 +1306,74 @@ mod tests {
             }
         }
         assert!(capped > 100, "the cap stopped only {capped} queries");
+    }
+
+    /// The closest pair is the same, bit for bit, whichever pair the hint names (the first
+    /// query), with and without the swept check's inflation; exactly equal clearances (here:
+    /// two obstacles given twice) go to the first pair in `Check`'s order.
+    #[test]
+    fn the_closest_pair_does_not_depend_on_the_hint() {
+        let (model, geometry, setup, held, rule) = fixture();
+        let mut obstacles = setup.obstacles.clone();
+        obstacles.push(obstacles[0].clone());
+        obstacles.push(obstacles[1].clone());
+        let setup = setup
+            .clone()
+            .with_obstacles(obstacles, setup.obstacle_margin);
+        let mut checks: Vec<Check> = setup
+            .table_bodies
+            .iter()
+            .map(|&i| Check::Table(i))
+            .collect();
+        checks.push(Check::ObjectTable);
+        checks.extend((0..setup.pairs.len()).map(Check::Pair));
+        checks.extend(setup.object_bodies.iter().map(|&i| Check::ObjectBody(i)));
+        for k in 0..setup.obstacles.len() {
+            checks.extend(setup.obstacle_bodies.iter().map(|&i| Check::Obstacle(k, i)));
+            checks.push(Check::ObstacleObject(k));
+        }
+        let mut data = Data::new(&model);
+        let mut gdata = GeometryData::new(&geometry);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        // Configurations reaching towards the board and the block.
+        let mid = [0.0, 0.9, 0.0, 1.0, 0.0, 0.6, 0.0];
+        let mut ties = 0;
+        for case in 0..120 {
+            let q: Vec<f64> = mid
+                .iter()
+                .map(|m| m + rng.random_range(-0.9..0.9))
+                .collect();
+            place(&model, &geometry, &mut data, &mut gdata, &q);
+            let object = (case % 2 == 0).then_some(&held);
+            for v in &mut gdata.inflate {
+                *v = if case % 4 < 2 {
+                    rng.random_range(0.0..0.03)
+                } else {
+                    0.0
+                };
+            }
+            gdata.inflate_object = if case % 4 < 2 { 0.02 } else { 0.0 };
+            gdata.hint = None;
+            let reference = closest(&geometry, &setup, object, &rule, &data, &mut gdata);
+            let won = gdata.hint.map(|h| h.1);
+            if let Some(Check::Obstacle(k, _) | Check::ObstacleObject(k)) = won {
+                // Obstacles 3 and 4 are copies of 0 and 1.
+                assert!(k != 3 && k != 4, "case {case}: the copy won");
+                ties += usize::from(k < 2);
+            }
+            for &h in &checks {
+                // Forget the placement's findings, so every bound and query is made afresh.
+                gdata.found.key = None;
+                gdata.hint = Some((setup.geometry_id, h));
+                let c = closest(&geometry, &setup, object, &rule, &data, &mut gdata);
+                assert_eq!(c, reference, "case {case}, hint {h:?}");
+                assert_eq!(gdata.hint.map(|h| h.1), won, "case {case}, hint {h:?}");
+            }
+        }
+        assert!(
+            ties >= 10,
+            "only {ties} closest pairs were a duplicated obstacle's"
+        );
     }
 
     /// Given bounds per party: `tight` as the decision uses them, `loose` any larger ones.

@@ -25,6 +25,9 @@ pub struct GeometryData {
     /// swept check of the segment from a waypoint asks again about the pairs the waypoint
     /// check bounded and measured).
     pub(crate) found: Found,
+    /// The closest pair of the last [`super::closest`] and its setup's geometry id: measured
+    /// first by the next one (successive waypoints usually share their closest pair).
+    pub(crate) hint: Option<(u64, super::check::Check)>,
 }
 
 /// The bounds and exact queries at one placement, for one setup's geometry and one held
@@ -124,6 +127,7 @@ impl GeometryData {
             inflate: vec![0.0; n],
             inflate_object: 0.0,
             found: Found::default(),
+            hint: None,
         }
     }
 
