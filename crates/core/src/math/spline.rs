@@ -88,36 +88,32 @@ impl JointSpline {
             cp[i] = c / den[i];
         }
         let (mut slope, mut dp, mut m) = (vec![0.0; segs], vec![0.0; n], vec![0.0; n]);
+        // Joint j's waypoints, contiguous.
+        let mut y = vec![0.0; n];
         for j in 0..dof {
-            let y = |i: usize| waypoints[i][j];
-            for (i, s) in slope.iter_mut().enumerate() {
-                *s = (y(i + 1) - y(i)) / h[i];
+            for (y, w) in y.iter_mut().zip(waypoints) {
+                *y = w[j];
             }
-            let rhs = |i: usize| -> f64 {
-                if i == 0 {
-                    6.0 * slope[0]
-                } else if i == segs {
-                    -6.0 * slope[segs - 1]
-                } else {
-                    6.0 * (slope[i] - slope[i - 1])
-                }
-            };
-            dp[0] = rhs(0) / den[0];
-            for i in 1..n {
-                let (a, _, _) = diagonals(i);
-                dp[i] = (rhs(i) - a * dp[i - 1]) / den[i];
+            for ((s, w), hi) in slope.iter_mut().zip(y.windows(2)).zip(&h) {
+                *s = (w[1] - w[0]) / hi;
             }
+            // Forward sweep: r_0 = 6 s_0, r_i = 6 (s_i − s_{i−1}), r_segs = −6 s_{segs−1}, and
+            // the sub-diagonal a_i = h_{i−1}.
+            dp[0] = 6.0 * slope[0] / den[0];
+            for i in 1..segs {
+                dp[i] = (6.0 * (slope[i] - slope[i - 1]) - h[i - 1] * dp[i - 1]) / den[i];
+            }
+            dp[segs] = (-6.0 * slope[segs - 1] - h[segs - 1] * dp[segs - 1]) / den[segs];
             m[n - 1] = dp[n - 1];
             for i in (0..n - 1).rev() {
                 m[i] = dp[i] - cp[i] * m[i + 1];
             }
-            for i in 0..segs {
-                let hi = h[i];
+            for (i, ((&hi, &si), w)) in h.iter().zip(&slope).zip(m.windows(2)).enumerate() {
                 coef[i * dof + j] = [
-                    y(i),
-                    slope[i] - hi * (2.0 * m[i] + m[i + 1]) / 6.0,
-                    0.5 * m[i],
-                    (m[i + 1] - m[i]) / (6.0 * hi),
+                    y[i],
+                    si - hi * (2.0 * w[0] + w[1]) / 6.0,
+                    0.5 * w[0],
+                    (w[1] - w[0]) / (6.0 * hi),
                 ];
             }
         }
@@ -248,8 +244,14 @@ impl JointSpline {
 
 /// `joints` with each continuous joint (`continuous[j]`) unwrapped: every step taken as its
 /// wrapped value in (−π, π], so a path through ±π stays continuous for the spline (IK reports
-/// continuous joints wrapped into (−π, π]).
-pub fn unwrap_continuous(joints: &[Vec<f64>], continuous: &[bool]) -> Vec<Vec<f64>> {
+/// continuous joints wrapped into (−π, π]). Borrows `joints` when no joint is continuous.
+pub fn unwrap_continuous<'a>(
+    joints: &'a [Vec<f64>],
+    continuous: &[bool],
+) -> std::borrow::Cow<'a, [Vec<f64>]> {
+    if !continuous.contains(&true) {
+        return std::borrow::Cow::Borrowed(joints);
+    }
     let mut out = joints.to_vec();
     for (j, _) in continuous.iter().enumerate().filter(|(_, c)| **c) {
         for k in 1..out.len() {
@@ -261,7 +263,7 @@ pub fn unwrap_continuous(joints: &[Vec<f64>], continuous: &[bool]) -> Vec<Vec<f6
             out[k][j] = prev + crate::math::wrap_angle(b - a);
         }
     }
-    out
+    std::borrow::Cow::Owned(out)
 }
 
 #[cfg(test)]
