@@ -3,8 +3,11 @@
 # shipped scenes and on 16 generated ones at 30 fps (both robots; tray, bowl, peg, book; seeds 1
 # and 3), at the video's timing and under `timing.mode: retime`, compared as JSON with every
 # timing (`timings*`, `elapsed*` keys) left out. Prints one line per run and the count that
-# differ; exits 1 when any does.
-# Usage: scripts/run_ab.sh NEW_BINARY OLD_BINARY
+# differ; exits 1 when any does. With TOL=x (e.g. TOL=1e-6) numbers that differ by at most
+# x·max(1, |old|) count as the same (a change of rounding, such as another start of an
+# iterative query), and each run prints its largest such difference and the first paths
+# that differ beyond it; everything else (verdicts, ids, counts, names) must be equal.
+# Usage: [TOL=x] scripts/run_ab.sh NEW_BINARY OLD_BINARY
 set -euo pipefail
 cd "$(dirname "$0")/.."
 new=${1:?usage: scripts/run_ab.sh NEW_BINARY OLD_BINARY}
@@ -33,13 +36,44 @@ def plan(binary, scene, settings):
     r = subprocess.run([binary, "run", scene, "--settings", settings, "--json", "--all-stages"],
                        capture_output=True, text=True)
     return strip(json.loads(r.stdout)) if r.stdout.strip() else ("error", r.returncode, r.stderr)
+import os
+tol = float(os.environ.get("TOL", "0"))
+def compare(a, b, path, out):
+    """Paths where `a` and `b` differ beyond `tol`; returns the largest difference within it."""
+    num = lambda x: isinstance(x, (int, float)) and not isinstance(x, bool)
+    if num(a) and num(b) and (isinstance(a, float) or isinstance(b, float)):
+        d = abs(a - b)
+        if d != d or d > tol * max(1.0, abs(b)):
+            out.append(f"{path}: {a} vs {b}")
+            return 0.0
+        return d
+    if isinstance(a, dict) and isinstance(b, dict):
+        if a.keys() != b.keys():
+            out.append(f"{path}: keys {sorted(a.keys() ^ b.keys())}")
+            return 0.0
+        return max([compare(a[k], b[k], f"{path}.{k}", out) for k in a] + [0.0])
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            out.append(f"{path}: {len(a)} vs {len(b)} items")
+            return 0.0
+        return max([compare(x, y, f"{path}[{i}]", out) for i, (x, y) in enumerate(zip(a, b))] + [0.0])
+    if a != b:
+        out.append(f"{path}: {a!r} vs {b!r}")
+    return 0.0
 generated = sorted(glob.glob(f"{w}/*-*-*.json"))
 differ = 0
 for settings in ("video", "retime"):
     for scene in shipped + generated:
-        same = plan(new, scene, f"{w}/{settings}.json") == plan(old, scene, f"{w}/{settings}.json")
+        a, b = plan(new, scene, f"{w}/{settings}.json"), plan(old, scene, f"{w}/{settings}.json")
+        out = []
+        largest = compare(a, b, "", out) if tol > 0 else 0.0
+        same = not out if tol > 0 else a == b
         differ += not same
-        print(f"{settings} {scene.rsplit('/', 1)[-1]}: {'same' if same else 'DIFFERS'}")
+        name = scene.rsplit('/', 1)[-1]
+        note = f" (largest difference within tolerance {largest:.3g})" if tol > 0 else ""
+        print(f"{settings} {name}: {'same' if same else 'DIFFERS'}{note}")
+        for line in out[:5]:
+            print(f"    {line}")
 print(f"{differ} of {2 * (len(shipped) + len(generated))} runs differ")
 sys.exit(1 if differ else 0)
 PY

@@ -6,6 +6,7 @@
 //! signed distance: positive when apart, negative by the penetration depth when overlapping.
 
 use parry3d_f64::math::{Pose as PPose, Rot3, Vector as PVec};
+use parry3d_f64::query::gjk::{GJKResult, VoronoiSimplex};
 use parry3d_f64::query::{self, ClosestPoints};
 use parry3d_f64::shape::{Ball, Segment, Shape, SupportMap};
 use serde::Serialize;
@@ -143,7 +144,9 @@ pub(crate) fn separation_within(
         f64::MAX
     };
     Some(
-        match query::closest_points(&posa, ga, &posb, gb, max_core) {
+        match support_map_closest_points(&posa, ga, &posb, gb, max_core)
+            .unwrap_or_else(|| query::closest_points(&posa, ga, &posb, gb, max_core))
+        {
             Ok(ClosestPoints::WithinMargin(p, q)) => rounded(p, q, (q - p).length(), ra, rb),
             Ok(ClosestPoints::Disjoint) if max_core < f64::MAX => return None,
             _ => match query::contact(&posa, ga, &posb, gb, 0.0) {
@@ -164,6 +167,43 @@ pub(crate) fn separation_within(
             },
         },
     )
+}
+
+/// Parry's GJK closest points for two support maps (neither a ball nor both segments, which
+/// parry's dispatcher answers in closed form), started from the direction of the second
+/// shape's origin seen from the first's: the support points there are the nearest features
+/// when the shapes are apart, so GJK converges in fewer iterations than from parry's default
+/// start (the opposite direction). `None`: not such a pair (the dispatcher answers).
+fn support_map_closest_points(
+    pos1: &PPose,
+    g1: &dyn Shape,
+    pos2: &PPose,
+    g2: &dyn Shape,
+    max_dist: f64,
+) -> Option<Result<ClosestPoints, parry3d_f64::query::Unsupported>> {
+    if g1.as_ball().is_some()
+        || g2.as_ball().is_some()
+        || (g1.as_segment().is_some() && g2.as_segment().is_some())
+    {
+        return None;
+    }
+    let (s1, s2) = (g1.as_support_map()?, g2.as_support_map()?);
+    let pos12 = pos1.inv_mul(pos2);
+    let result = query::details::closest_points_support_map_support_map_with_params(
+        &pos12,
+        s1,
+        s2,
+        max_dist,
+        &mut VoronoiSimplex::new(),
+        Some(pos12.translation),
+    );
+    Some(Ok(match result {
+        GJKResult::ClosestPoints(p1, p2, _) => {
+            ClosestPoints::WithinMargin(pos1 * p1, pos2 * pos12.inverse_transform_point(p2))
+        }
+        GJKResult::NoIntersection(_) => ClosestPoints::Disjoint,
+        GJKResult::Intersection | GJKResult::Proximity(_) => ClosestPoints::Intersecting,
+    }))
 }
 
 /// The height above the plane `z = table_z` of the lowest of `points` (base frame), rounded by
@@ -280,6 +320,110 @@ mod tests {
             &at(0., 0., 1.0),
         );
         assert!((s.distance - (0.8 - 0.15)).abs() < 1e-15);
+    }
+
+    /// GJK started from the direction between the shapes finds the distance that parry's
+    /// dispatcher finds from its default start, on random poses of boxes, cylinders and a
+    /// convex hull, rounded or not, apart and overlapping: between polytopes to rounding,
+    /// with a cylinder to parry's GJK tolerance on a curved side (both starts stop within a
+    /// few µm there, and neither is the closer in total); a capped query returns the uncapped
+    /// separation bit for bit or certifies it beyond the cap.
+    #[test]
+    fn the_started_gjk_agrees_with_parrys_dispatcher() {
+        use rand::{RngExt as _, SeedableRng as _};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let hull: Vec<PVec> = (0..40)
+            .map(|_| {
+                PVec::new(
+                    rng.random_range(-0.1..0.1),
+                    rng.random_range(-0.05..0.05),
+                    rng.random_range(-0.15..0.15),
+                )
+            })
+            .collect();
+        let convex = parry3d_f64::shape::ConvexPolyhedron::from_convex_hull(&hull).unwrap();
+        let cores = [
+            Core::Cuboid(Cuboid::new(PVec::new(0.1, 0.05, 0.2))),
+            Core::Cylinder(Cylinder::new(0.1, 0.04)),
+            Core::Convex(std::sync::Arc::new(convex)),
+        ];
+        let (mut apart, mut capped, mut worst) = (0, 0, 0.0_f64);
+        // Each start's excess over the better of the two (GJK's distances are upper bounds:
+        // the witnesses lie on the shapes).
+        let (mut excess_ours, mut excess_default) = (0.0, 0.0);
+        let mut polytopes = 0.0_f64;
+        for case in 0..900 {
+            let (a, b) = (&cores[case % 3], &cores[(case / 3) % 3]);
+            let mut pose = || {
+                let r = nalgebra::Rotation3::from_euler_angles(
+                    rng.random_range(-3.0..3.0),
+                    rng.random_range(-1.5..1.5),
+                    rng.random_range(-3.0..3.0),
+                );
+                let v = Vec3::new(
+                    rng.random_range(-0.3..0.3),
+                    rng.random_range(-0.3..0.3),
+                    rng.random_range(-0.3..0.3),
+                );
+                Pose::new(*r.matrix(), v)
+            };
+            let (pa, pb) = (pose(), pose());
+            let (ra, rb) = if case % 2 == 0 {
+                (0.0, 0.0)
+            } else {
+                (0.01, 0.02)
+            };
+            let ours = separation(a, ra, &pa, b, rb, &pb);
+            let reference = query::closest_points(
+                &to_parry(&pa),
+                a.shape().unwrap(),
+                &to_parry(&pb),
+                b.shape().unwrap(),
+                f64::MAX,
+            )
+            .unwrap();
+            if let ClosestPoints::WithinMargin(p, q) = reference {
+                let d = (q - p).length();
+                if d > 1e-9 {
+                    apart += 1;
+                    let o = ours.distance + ra + rb;
+                    if case % 3 != 1 && (case / 3) % 3 != 1 {
+                        // Polytopes: GJK converges to the exact distance from either start.
+                        polytopes = polytopes.max((o - d).abs() / d);
+                    } else {
+                        // A cylinder's curved side: parry's GJK stops within a few µm.
+                        worst = worst.max((o - d).abs());
+                    }
+                    excess_ours += o - o.min(d);
+                    excess_default += d - o.min(d);
+                }
+            }
+            let cap = rng.random_range(-0.05..0.3);
+            match separation_within(a, ra, &pa, b, rb, &pb, cap) {
+                Some(s) => assert_eq!(s, ours, "case {case}"),
+                None => {
+                    capped += 1;
+                    assert!(
+                        ours.distance > cap,
+                        "case {case}: {} <= {cap}",
+                        ours.distance
+                    );
+                }
+            }
+        }
+        assert!(
+            apart > 300 && capped > 100,
+            "{apart} apart, {capped} capped"
+        );
+        assert!(
+            polytopes < 1e-9,
+            "relative difference {polytopes} between polytopes"
+        );
+        assert!(worst < 2e-5, "difference {worst} m with a cylinder");
+        assert!(
+            excess_ours <= 2.0 * excess_default,
+            "{excess_ours} vs {excess_default}"
+        );
     }
 
     #[test]
