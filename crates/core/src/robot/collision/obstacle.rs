@@ -35,13 +35,14 @@ pub struct Obstacle {
 /// The signed distance from `p` to the box `(lo, hi)`: the distance outside, minus the depth
 /// to the nearest face inside. Any set within the box is at least this far from `p`, and a
 /// ball around `p` inside it leaves it by moving this far plus its radius.
-#[inline]
+#[inline(always)]
 pub(crate) fn signed_box_distance(b: &(Vec3, Vec3), p: &Vec3) -> f64 {
     let (lo, hi) = b;
+    // `max` then `min` rather than `clamp`, which asserts `lo ≤ hi` (a box's corners are).
     let q = Vec3::new(
-        p.x.clamp(lo.x, hi.x),
-        p.y.clamp(lo.y, hi.y),
-        p.z.clamp(lo.z, hi.z),
+        p.x.max(lo.x).min(hi.x),
+        p.y.max(lo.y).min(hi.y),
+        p.z.max(lo.z).min(hi.z),
     );
     if q != *p {
         return (p - q).norm();

@@ -163,8 +163,16 @@ impl SweepRadii {
         if n > om.len() {
             return None;
         }
-        for (j, m) in om.iter_mut().enumerate().take(n) {
-            *m = (0..j).map(|i| self.origin[j * n + i] * e[i]).sum();
+        let e = &e[..n];
+        // Row j of `origin` holds the earlier joints' terms in its first j entries.
+        #[allow(clippy::needless_range_loop)]
+        for j in 1..n {
+            let row = &self.origin[j * n..j * n + j];
+            let mut sum = 0.0;
+            for (r, e) in row.iter().zip(e) {
+                sum += r * e;
+            }
+            om[j] = sum;
         }
         Some(om)
     }
@@ -198,16 +206,21 @@ impl SweepRadii {
             return loose;
         };
         let mut tight = 0.0;
-        for j in 0..n {
-            if e[j] == 0.0 || row[j] == 0.0 {
+        let joints = row
+            .iter()
+            .zip(e)
+            .zip(&self.prismatic)
+            .zip(&data.frames[..n]);
+        for ((((&r, &e), &prismatic), frame), &o) in joints.zip(om.iter()) {
+            if e == 0.0 || r == 0.0 {
                 continue;
             }
-            if self.prismatic[j] {
-                tight += e[j] * row[j];
+            if prismatic {
+                tight += e * r;
                 continue;
             }
-            let near = (c - data.frames[j].pos).norm() + radius + loose + om[j];
-            tight += e[j] * row[j].min(near);
+            let near = (c - frame.pos).norm() + radius + loose + o;
+            tight += e * r.min(near);
         }
         tight.min(loose)
     }
@@ -243,8 +256,9 @@ struct IntervalMotion<'a> {
     loose: &'a [f64],
     /// The same for the tight bound, NaN until computed.
     tight: &'a mut [f64],
-    /// The origins' motion, once a tight bound is asked for.
-    om: Option<Option<[f64; 16]>>,
+    /// The origins' motion, once a tight bound is asked for (`om_known`).
+    om: Option<[f64; 16]>,
+    om_known: bool,
 }
 
 impl super::check::Motion for IntervalMotion<'_> {
@@ -256,12 +270,13 @@ impl super::check::Motion for IntervalMotion<'_> {
     fn tight(&mut self, b: Option<usize>, data: &Data, centers: &[crate::math::Vec3]) -> f64 {
         let k = b.unwrap_or(self.tight.len() - 1);
         if self.tight[k].is_nan() {
-            let om = self
-                .om
-                .get_or_insert_with(|| self.radii.origin_motion(self.e));
+            if !self.om_known {
+                self.om = self.radii.origin_motion(self.e);
+                self.om_known = true;
+            }
             self.tight[k] =
                 self.radii
-                    .party_bound(b, data, centers, self.object_centre, self.e, om);
+                    .party_bound(b, data, centers, self.object_centre, self.e, &self.om);
         }
         self.tight[k]
     }
@@ -342,6 +357,7 @@ fn interval_violated(
         loose: &scratch.loose,
         tight: &mut scratch.tight,
         om: None,
+        om_known: false,
     };
     any_below_moving(
         geometry,
@@ -457,6 +473,7 @@ pub fn sweep_segment(
                 loose: &scratch.loose,
                 tight: &mut scratch.tight,
                 om: None,
+                om_known: false,
             };
             for b in 0..bodies {
                 motion.tight(Some(b), data, &gdata.centers);
@@ -772,6 +789,7 @@ mod tests {
                 loose: &scratch.loose,
                 tight: &mut scratch.tight,
                 om: None,
+                om_known: false,
             };
             for b in (0..n).rev() {
                 let t = motion.tight(Some(b), &data, &gdata.centers);
