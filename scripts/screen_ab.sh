@@ -6,7 +6,8 @@
 # instructions (valgrind's callgrind) of a 1-thread M2 screen of 40 scenes (10 per task) for
 # each build, which the VM's drifting clock does not move. With PY=…/bin/python (a venv with
 # pyarrow), also whether the two builds' M2 and M3 tables are equal row for row (every column
-# but elapsed_ms).
+# but elapsed_ms; with TOL=x, floats within x·max(1, |old|) count as equal, as in
+# scripts/run_ab.sh).
 # Usage: scripts/screen_ab.sh NEW_BINARY OLD_BINARY
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -43,11 +44,26 @@ PY
 if [ -n "${PY:-}" ]; then
   for m in m2 m3; do
     "$PY" - "$W/new-$m.parquet" "$W/old-$m.parquet" "$m" <<'PY'
-import sys
+import math, os, sys
 import pyarrow.parquet as pq
+tol = float(os.environ.get("TOL", "0"))
+def same(x, y):
+    if isinstance(x, float) and isinstance(y, float):
+        return x == y or (math.isnan(x) and math.isnan(y)) or abs(x - y) <= tol * max(1.0, abs(y))
+    if isinstance(x, list) and isinstance(y, list):
+        return len(x) == len(y) and all(same(u, v) for u, v in zip(x, y))
+    if isinstance(x, dict) and isinstance(y, dict):
+        return x.keys() == y.keys() and all(same(x[k], y[k]) for k in x)
+    return x == y
 a, b = (pq.read_table(p).drop_columns(["elapsed_ms"]).to_pylist() for p in sys.argv[1:3])
-diff = sum(x != y for x, y in zip(a, b)) + abs(len(a) - len(b))
-print(f"{sys.argv[3]}: {len(a)} rows, {diff} differ")
+cols = {}
+for x, y in zip(a, b):
+    for k in x:
+        if not same(x[k], y.get(k)):
+            cols[k] = cols.get(k, 0) + 1
+diff = sum(not same(x, y) for x, y in zip(a, b)) + abs(len(a) - len(b))
+within = f" beyond {tol:g}" if tol else ""
+print(f"{sys.argv[3]}: {len(a)} rows, {diff} differ{within}" + (f" (columns: {cols})" if cols else ""))
 PY
   done
 fi
