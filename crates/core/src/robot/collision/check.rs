@@ -1165,6 +1165,34 @@ mod tests {
         out
     }
 
+    /// Case `case` of a random test: a configuration within `spread` of `mid` placed, the held
+    /// object in even cases, and in half the cases per-body inflation as the swept check sets
+    /// it.
+    fn random_case<'a>(
+        rng: &mut rand_chacha::ChaCha8Rng,
+        (model, geometry, held): (&Model, &GeometryModel, &'a HeldObject),
+        mid: &[f64],
+        spread: f64,
+        case: usize,
+        data: &mut Data,
+        gdata: &mut GeometryData,
+    ) -> Option<&'a HeldObject> {
+        let q: Vec<f64> = mid
+            .iter()
+            .map(|m| m + rng.random_range(-spread..spread))
+            .collect();
+        place(model, geometry, data, gdata, &q);
+        for v in &mut gdata.inflate {
+            *v = if case % 4 < 2 {
+                rng.random_range(0.0..0.03)
+            } else {
+                0.0
+            };
+        }
+        gdata.inflate_object = if case % 4 < 2 { 0.02 } else { 0.0 };
+        case.is_multiple_of(2).then_some(held)
+    }
+
     /// `closest` is the exact minimum over every pair, the search below a threshold and `any_below` agree
     /// with it at any threshold, with and without the swept check's inflation, on random
     /// configurations of the RM75 among a board, a block, a post (one of the target region's
@@ -1243,21 +1271,8 @@ mod tests {
         let mid = [0.0, 0.6, 0.0, 1.2, 0.0, 0.8, 0.0];
         let mut capped = 0;
         for case in 0..400 {
-            let q: Vec<f64> = mid
-                .iter()
-                .map(|m| m + rng.random_range(-1.2..1.2))
-                .collect();
-            place(&model, &geometry, &mut data, &mut gdata, &q);
-            let object = (case % 2 == 0).then_some(&held);
-            // Half the cases with per-body inflation, as the swept check sets it.
-            for v in &mut gdata.inflate {
-                *v = if case % 4 < 2 {
-                    rng.random_range(0.0..0.03)
-                } else {
-                    0.0
-                };
-            }
-            gdata.inflate_object = if case % 4 < 2 { 0.02 } else { 0.0 };
+            let scene = (&model, &geometry, &held);
+            let object = random_case(&mut rng, scene, &mid, 1.2, case, &mut data, &mut gdata);
             let all = brute_force(&geometry, &setup, object, &rule, &data, &gdata);
             let min = all.iter().copied().fold(f64::INFINITY, f64::min);
             let c = closest(&geometry, &setup, object, &rule, &data, &mut gdata).unwrap();
@@ -1339,20 +1354,8 @@ mod tests {
         let mid = [0.0, 0.9, 0.0, 1.0, 0.0, 0.6, 0.0];
         let mut ties = 0;
         for case in 0..120 {
-            let q: Vec<f64> = mid
-                .iter()
-                .map(|m| m + rng.random_range(-0.9..0.9))
-                .collect();
-            place(&model, &geometry, &mut data, &mut gdata, &q);
-            let object = (case % 2 == 0).then_some(&held);
-            for v in &mut gdata.inflate {
-                *v = if case % 4 < 2 {
-                    rng.random_range(0.0..0.03)
-                } else {
-                    0.0
-                };
-            }
-            gdata.inflate_object = if case % 4 < 2 { 0.02 } else { 0.0 };
+            let scene = (&model, &geometry, &held);
+            let object = random_case(&mut rng, scene, &mid, 0.9, case, &mut data, &mut gdata);
             gdata.hint = None;
             let reference = closest(&geometry, &setup, object, &rule, &data, &mut gdata);
             let won = gdata.hint.map(|h| h.1);
