@@ -37,36 +37,15 @@ def plan(binary, scene, settings):
                        capture_output=True, text=True)
     return strip(json.loads(r.stdout)) if r.stdout.strip() else ("error", r.returncode, r.stderr)
 import os
+sys.path.insert(0, "scripts")
+from tolerance import compare
 tol = float(os.environ.get("TOL", "0"))
-def compare(a, b, path, out):
-    """Paths where `a` and `b` differ beyond `tol`; returns the largest difference within it."""
-    num = lambda x: isinstance(x, (int, float)) and not isinstance(x, bool)
-    if num(a) and num(b) and (isinstance(a, float) or isinstance(b, float)):
-        d = abs(a - b)
-        if d != d or d > tol * max(1.0, abs(b)):
-            out.append(f"{path}: {a} vs {b}")
-            return 0.0
-        return d
-    if isinstance(a, dict) and isinstance(b, dict):
-        if a.keys() != b.keys():
-            out.append(f"{path}: keys {sorted(a.keys() ^ b.keys())}")
-            return 0.0
-        return max([compare(a[k], b[k], f"{path}.{k}", out) for k in a] + [0.0])
-    if isinstance(a, list) and isinstance(b, list):
-        if len(a) != len(b):
-            out.append(f"{path}: {len(a)} vs {len(b)} items")
-            return 0.0
-        return max([compare(x, y, f"{path}[{i}]", out) for i, (x, y) in enumerate(zip(a, b))] + [0.0])
-    if a != b:
-        out.append(f"{path}: {a!r} vs {b!r}")
-    return 0.0
 generated = sorted(glob.glob(f"{w}/*-*-*.json"))
 differ = 0
 for settings in ("video", "retime"):
     for scene in shipped + generated:
         a, b = plan(new, scene, f"{w}/{settings}.json"), plan(old, scene, f"{w}/{settings}.json")
-        out = []
-        largest = compare(a, b, "", out) if tol > 0 else 0.0
+        largest, out = compare(a, b, tol) if tol > 0 else (0.0, [])
         same = not out if tol > 0 else a == b
         differ += not same
         name = scene.rsplit('/', 1)[-1]

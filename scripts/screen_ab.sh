@@ -44,17 +44,12 @@ PY
 if [ -n "${PY:-}" ]; then
   for m in m2 m3; do
     "$PY" - "$W/new-$m.parquet" "$W/old-$m.parquet" "$m" <<'PY'
-import math, os, sys
+import os, sys
 import pyarrow.parquet as pq
+sys.path.insert(0, "scripts")
+from tolerance import compare
 tol = float(os.environ.get("TOL", "0"))
-def same(x, y):
-    if isinstance(x, float) and isinstance(y, float):
-        return x == y or (math.isnan(x) and math.isnan(y)) or abs(x - y) <= tol * max(1.0, abs(y))
-    if isinstance(x, list) and isinstance(y, list):
-        return len(x) == len(y) and all(same(u, v) for u, v in zip(x, y))
-    if isinstance(x, dict) and isinstance(y, dict):
-        return x.keys() == y.keys() and all(same(x[k], y[k]) for k in x)
-    return x == y
+same = lambda x, y: not compare(x, y, tol)[1]
 a, b = (pq.read_table(p).drop_columns(["elapsed_ms"]).to_pylist() for p in sys.argv[1:3])
 cols = {}
 for x, y in zip(a, b):

@@ -628,13 +628,80 @@ pub(crate) enum Check {
 /// metre), far below anything a margin resolves.
 const TIE_SLACK: f64 = 1e-9;
 
-impl Check {
-    /// Whether the pair involves the held object.
-    fn needs_object(self) -> bool {
-        matches!(
-            self,
-            Check::ObjectTable | Check::ObjectBody(_) | Check::ObstacleObject(_)
-        )
+/// What the branch and bound's pairs must keep at one placement: the rule's margins and the
+/// parties' extra requirements (the swept check's motion bounds; 0 otherwise).
+struct Requirement<'a> {
+    bodies: &'a [Body],
+    setup: &'a CollisionSetup,
+    rule: &'a FrameRule,
+    inflate: &'a [f64],
+    inflate_object: f64,
+    /// Whether an object is held.
+    held: bool,
+}
+
+impl Requirement<'_> {
+    /// Body `i` from the table.
+    #[inline(always)]
+    fn table(&self, i: usize) -> f64 {
+        let margin = if self.bodies[i].tool {
+            self.rule.tool_table
+        } else {
+            self.setup.table_margin
+        };
+        margin + self.inflate[i]
+    }
+
+    /// The held object from the table (`None`: no rule for them).
+    #[inline(always)]
+    fn object_table(&self) -> Option<f64> {
+        self.rule.object_table.map(|r| r + self.inflate_object)
+    }
+
+    /// Bodies `i` and `j` from each other.
+    #[inline(always)]
+    fn pair(&self, i: usize, j: usize) -> f64 {
+        self.setup.self_margin + self.inflate[i] + self.inflate[j]
+    }
+
+    /// Body `i` from the held object.
+    #[inline(always)]
+    fn object_body(&self, i: usize) -> f64 {
+        self.setup.self_margin + self.inflate[i] + self.inflate_object
+    }
+
+    /// Body `i` from an obstacle.
+    #[inline(always)]
+    fn obstacle(&self, i: usize) -> f64 {
+        self.setup.obstacle_margin + self.inflate[i]
+    }
+
+    /// The held object from obstacle `k` (its target region's own furniture asks less).
+    #[inline(always)]
+    fn obstacle_object(&self, k: usize) -> f64 {
+        let margin = if self.setup.obstacles[k].region {
+            self.rule.object_region
+        } else {
+            self.setup.obstacle_margin
+        };
+        margin + self.inflate_object
+    }
+
+    /// The distance `check`'s pair must keep (`None`: a pair of the held object without one,
+    /// or the object and the table without a rule for them).
+    fn of(&self, check: Check) -> Option<f64> {
+        let held = self.held.then_some(());
+        Some(match check {
+            Check::Table(i) => self.table(i),
+            Check::ObjectTable => held.and_then(|_| self.object_table())?,
+            Check::Pair(k) => {
+                let (i, j) = self.setup.pairs[k];
+                self.pair(i, j)
+            }
+            Check::ObjectBody(i) => held.map(|_| self.object_body(i))?,
+            Check::Obstacle(_, i) => self.obstacle(i),
+            Check::ObstacleObject(k) => held.map(|_| self.obstacle_object(k))?,
+        })
     }
 }
 
@@ -708,41 +775,22 @@ fn search(
                 }
             }
         };
-    let m = setup.self_margin;
     let om = setup.obstacle_margin;
-    // The hint, measured first (with the requirement the loops below give it).
+    let requirement = Requirement {
+        bodies,
+        setup,
+        rule,
+        inflate: inf,
+        inflate_object: inf_o,
+        held: held.is_some(),
+    };
+    // The hint, measured first.
     let hinted = match *hint {
         Some((id, h)) if id == setup.geometry_id && !below.is_finite() => {
-            let required = match h {
-                Check::Table(i) => Some(
-                    if bodies[i].tool {
-                        rule.tool_table
-                    } else {
-                        setup.table_margin
-                    } + inf[i],
-                ),
-                Check::ObjectTable => rule.object_table.map(|r| r + inf_o),
-                Check::Pair(k) => {
-                    let (i, j) = setup.pairs[k];
-                    Some(m + inf[i] + inf[j])
-                }
-                Check::ObjectBody(i) => Some(m + inf[i] + inf_o),
-                Check::Obstacle(_, i) => Some(om + inf[i]),
-                Check::ObstacleObject(k) => Some(
-                    if setup.obstacles[k].region {
-                        rule.object_region
-                    } else {
-                        om
-                    } + inf_o,
-                ),
-            };
-            match (required, held.is_some() || !h.needs_object()) {
-                (Some(required), true) => {
-                    offer(h, required, &mut best, &mut best_c);
-                    Some(h)
-                }
-                _ => None,
-            }
+            requirement.of(h).map(|required| {
+                offer(h, required, &mut best, &mut best_c);
+                h
+            })
         }
         _ => None,
     };
@@ -751,25 +799,20 @@ fn search(
         lb < below && lb <= best_c + TIE_SLACK && hinted != Some(check)
     };
     for &i in &setup.table_bodies {
-        let b = &bodies[i];
-        let required = if b.tool {
-            rule.tool_table
-        } else {
-            setup.table_margin
-        } + inf[i];
-        let lb = centers[i].z - b.bound_radius - setup.table_z - required;
+        let required = requirement.table(i);
+        let lb = centers[i].z - bodies[i].bound_radius - setup.table_z - required;
         if queued(lb, best_c, Check::Table(i)) {
             queue.push((lb, required, Check::Table(i)));
         }
     }
-    if let (Some((o, op)), Some(required)) = (held, rule.object_table.map(|r| r + inf_o)) {
+    if let (Some((o, op)), Some(required)) = (held, requirement.object_table()) {
         let lb = op.pos.z - o.bound_radius - setup.table_z - required;
         if queued(lb, best_c, Check::ObjectTable) {
             queue.push((lb, required, Check::ObjectTable));
         }
     }
     for (k, (&(i, j), &(ri, rj))) in setup.pairs.iter().zip(&setup.pair_radii).enumerate() {
-        let required = m + inf[i] + inf[j];
+        let required = requirement.pair(i, j);
         let base = sphere_gap(centers, i, j, ri, rj);
         found.pair[k] = base;
         let lb = base - required;
@@ -779,9 +822,8 @@ fn search(
     }
     if let Some((o, op)) = held {
         for &i in &setup.object_bodies {
-            let b = &bodies[i];
-            let required = m + inf[i] + inf_o;
-            let base = (centers[i] - op.pos).norm() - b.bound_radius - o.bound_radius;
+            let required = requirement.object_body(i);
+            let base = (centers[i] - op.pos).norm() - bodies[i].bound_radius - o.bound_radius;
             found.object_body[i] = base;
             let lb = base - required;
             if queued(lb, best_c, Check::ObjectBody(i)) {
@@ -833,7 +875,7 @@ fn search(
             if !near[i] {
                 continue;
             }
-            let required = om + inf[i];
+            let required = requirement.obstacle(i);
             let b = &bodies[i];
             let sphere = ob.lower_bound(&centers[i], b.bound_radius);
             if let Some(s) = found.sphere.get_mut(k * nb + i) {
@@ -850,7 +892,7 @@ fn search(
             }
         }
         if let (Some((o, op)), true) = (held, object_near) {
-            let required = if ob.region { rule.object_region } else { om } + inf_o;
+            let required = requirement.obstacle_object(k);
             let lb = known!(found.object_sphere[k], {
                 ob.lower_bound(&op.pos, o.bound_radius)
             }) - required;

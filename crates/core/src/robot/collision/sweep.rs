@@ -261,6 +261,26 @@ struct IntervalMotion<'a> {
     om_known: bool,
 }
 
+impl<'a> IntervalMotion<'a> {
+    /// The bounds over the interval whose excursions and loose bounds `scratch` holds
+    /// ([`loose_bounds`]), with the tight bounds already in it (NaN: not computed yet).
+    fn new(
+        radii: &'a SweepRadii,
+        scratch: &'a mut SweepScratch,
+        object_centre: Option<crate::math::Vec3>,
+    ) -> Self {
+        Self {
+            radii,
+            e: &scratch.e,
+            object_centre,
+            loose: &scratch.loose,
+            tight: &mut scratch.tight,
+            om: None,
+            om_known: false,
+        }
+    }
+}
+
 impl super::check::Motion for IntervalMotion<'_> {
     #[inline]
     fn loose(&self, b: Option<usize>) -> f64 {
@@ -350,15 +370,7 @@ fn interval_violated(
 ) -> bool {
     let object_centre = object.map(|o| data.tcp.mul(&o.tcp_from_core).pos);
     scratch.tight.iter_mut().for_each(|t| *t = f64::NAN);
-    let mut motion = IntervalMotion {
-        radii,
-        e: &scratch.e,
-        object_centre,
-        loose: &scratch.loose,
-        tight: &mut scratch.tight,
-        om: None,
-        om_known: false,
-    };
+    let mut motion = IntervalMotion::new(radii, scratch, object_centre);
     any_below_moving(
         geometry,
         setup,
@@ -466,15 +478,8 @@ pub fn sweep_segment(
             // when `c` exceeds the largest sum of its two parties' bounds (every tight bound,
             // those the decision computed kept).
             let bodies = gdata.inflate.len();
-            let mut motion = IntervalMotion {
-                radii,
-                e: &scratch.e,
-                object_centre: object.map(|o| data.tcp.mul(&o.tcp_from_core).pos),
-                loose: &scratch.loose,
-                tight: &mut scratch.tight,
-                om: None,
-                om_known: false,
-            };
+            let centre = object.map(|o| data.tcp.mul(&o.tcp_from_core).pos);
+            let mut motion = IntervalMotion::new(radii, scratch, centre);
             for b in 0..bodies {
                 motion.tight(Some(b), data, &gdata.centers);
             }
@@ -782,15 +787,7 @@ mod tests {
             let (inflate, inflate_object) = (gdata.inflate.clone(), gdata.inflate_object);
             gdata.clear_inflation();
             scratch.tight.iter_mut().for_each(|t| *t = f64::NAN);
-            let mut motion = IntervalMotion {
-                radii: &radii,
-                e: &scratch.e,
-                object_centre: centre,
-                loose: &scratch.loose,
-                tight: &mut scratch.tight,
-                om: None,
-                om_known: false,
-            };
+            let mut motion = IntervalMotion::new(&radii, &mut scratch, centre);
             for b in (0..n).rev() {
                 let t = motion.tight(Some(b), &data, &gdata.centers);
                 assert_eq!(t.to_bits(), inflate[b].to_bits(), "body {b}");
